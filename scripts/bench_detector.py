@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench_lockstep import bare_loop_s, lockstep_loop_s, scenario  # noqa: E402
 
 from ucav_jsb.aircraft import aircraft_root  # noqa: E402
-from ucav_jsb.cosim import run_scenario  # noqa: E402
+from ucav_jsb.sim.lockstep import run_scenario  # noqa: E402
 from ucav_jsb.detector import DetectorConfig, FailureDetector, OnboardModel  # noqa: E402
 
 

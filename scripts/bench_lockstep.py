@@ -21,9 +21,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ucav_jsb.aircraft import aircraft_root  # noqa: E402
-from ucav_jsb.airframe import Airframe  # noqa: E402
-from ucav_jsb.cosim import run_scenario  # noqa: E402
-from ucav_jsb.scenario import scenario_from_dict  # noqa: E402
+from ucav_jsb.sim.airframe import Airframe  # noqa: E402
+from ucav_jsb.sim.lockstep import run_scenario  # noqa: E402
+from ucav_jsb.config.scenario import scenario_from_dict  # noqa: E402
 
 
 def scenario(duration_s: float, dt_s: float, detector: bool):
@@ -59,7 +59,7 @@ def lockstep_loop_s(duration_s: float, dt_s: float, detector: bool) -> float:
 def _det(on: bool):
     if not on:
         return None
-    from ucav_jsb.runner import detector_factory_for
+    from ucav_jsb.api import detector_factory_for
 
     return detector_factory_for(scenario(2.0, 0.001, True))
 

@@ -27,11 +27,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ucav_jsb.cosim import run_scenario
-from ucav_jsb.output import csv_text, write_run
-from ucav_jsb.plots import write_run_plots
-from ucav_jsb.runner import detector_factory_for
-from ucav_jsb.scenario import scenario_from_dict
+from ucav_jsb.sim.lockstep import run_scenario
+from ucav_jsb.results.files import csv_text, write_run
+from ucav_jsb.viz.run_figures import write_run_plots
+from ucav_jsb.api import detector_factory_for
+from ucav_jsb.config.scenario import scenario_from_dict
 
 
 def scenario(duration_s: float, rate_hz: float | None):

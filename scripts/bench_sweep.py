@@ -41,7 +41,7 @@ SURFACES = ["elevator_left", "elevator_right", "aileron_left", "aileron_right", 
 
 
 def make_sweep(n_cases: int, duration_s: float) -> Any:
-    from ucav_jsb.sweep import sweep_from_dict
+    from ucav_jsb.config.sweep import sweep_from_dict
 
     base = {
         "aircraft": "ucav", "duration_s": duration_s,
@@ -61,7 +61,8 @@ def make_sweep(n_cases: int, duration_s: float) -> Any:
 
 
 def timed(sweep: Any, out: Path, **kw) -> tuple[float, list[dict]]:
-    from ucav_jsb.sweep import load_records, run_sweep
+    from ucav_jsb.batch.runner import run_sweep
+    from ucav_jsb.batch.store import load_records
 
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
@@ -106,7 +107,8 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     try:
         # untimed warm-up: numba's on-disk cache, the OS file cache, the aircraft check
-        from ucav_jsb.sweep import run_sweep, sweep_from_dict
+        from ucav_jsb.batch.runner import run_sweep
+        from ucav_jsb.config.sweep import sweep_from_dict
 
         warm = sweep_from_dict({"base": sweep.cases[0].scenario, "grid": {}}, Path.cwd())
         run_sweep(warm, tmp / "warm", workers=1)

@@ -32,9 +32,9 @@ INPUTS = {
 
 def one_case(args):
     surface, rate, inp = args
-    from ucav_jsb.cosim import run_scenario
-    from ucav_jsb.runner import detector_factory_for
-    from ucav_jsb.scenario import scenario_from_dict
+    from ucav_jsb.sim.lockstep import run_scenario
+    from ucav_jsb.api import detector_factory_for
+    from ucav_jsb.config.scenario import scenario_from_dict
 
     d = {"name": f"{surface}-{rate}-{inp}", "aircraft": "ucav", "duration_s": 9.0,
          "initial": {"altitude_m": 3000.0, "airspeed_mps": 180.0, "heading_deg": 0.0},

@@ -87,7 +87,7 @@ def _rate(case: dict[str, Any]) -> float | None:
 def crashing_runner(case: dict[str, Any]) -> dict[str, Any]:
     """run_case, except that the case marked CRASH_RATE kills its own process (SIGKILL, as
     the kernel's OOM killer would) and the one marked RAISE_RATE raises."""
-    from ucav_jsb.sweep import run_case
+    from ucav_jsb.batch.runner import run_case
 
     rate = _rate(case)
     if rate == CRASH_RATE:
@@ -99,7 +99,7 @@ def crashing_runner(case: dict[str, Any]) -> dict[str, Any]:
 
 def raising_runner(case: dict[str, Any]) -> dict[str, Any]:
     """run_case, except that the case marked RAISE_RATE raises (no process is killed)."""
-    from ucav_jsb.sweep import run_case
+    from ucav_jsb.batch.runner import run_case
 
     if _rate(case) == RAISE_RATE:
         raise RuntimeError(RAISE_MESSAGE)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from ucav_jsb.actuator import (
+from ucav_jsb.sim.actuator import (
     ActuatorBank,
     ActuatorParams,
     MotorConstants,

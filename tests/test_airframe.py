@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 
 from ucav_jsb.aircraft import aircraft_root
-from ucav_jsb.airframe import Airframe, AirframeError, TrimError, check_model
+from ucav_jsb.sim.airframe import Airframe, AirframeError, TrimError, check_model
 from ucav_jsb.surfaces import SURFACES
 
 REPO = Path(__file__).resolve().parents[1]

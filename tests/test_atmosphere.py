@@ -24,7 +24,7 @@ from ussa76 import (
 )
 
 from ucav_jsb.aircraft import aircraft_root
-from ucav_jsb.airframe import Airframe
+from ucav_jsb.sim.airframe import Airframe
 
 FT = 0.3048
 KTS = 1852.0 / 3600.0

@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 import yaml
 
-from ucav_jsb.actuator import ActuatorBank, load_actuator_params
-from ucav_jsb.cosim import RunResult, columns, run_scenario
-from ucav_jsb.runner import run_to_dir
-from ucav_jsb.scenario import scenario_from_dict
+from ucav_jsb.sim.actuator import ActuatorBank, load_actuator_params
+from ucav_jsb.api import simulate as run_scenario
+from ucav_jsb.sim.lockstep import RunResult, columns
+from ucav_jsb.api import run_to_dir
+from ucav_jsb.config.scenario import scenario_from_dict
 from ucav_jsb.surfaces import SURFACES
 
 ROOT = Path(__file__).resolve().parents[1]

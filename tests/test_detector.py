@@ -30,8 +30,8 @@ from ucav_jsb.detector import (
     DetectorConfigError,
     FailureDetector,
     OnboardModel,
-    make_detector_factory,
 )
+from ucav_jsb.api import detector_factory_for as make_detector_factory
 from ucav_jsb.surfaces import SURFACES
 
 # the submodule (the package's name `isa` is the function it re-exports)
@@ -108,16 +108,20 @@ def test_paper_typos_are_not_present() -> None:
 # 2. The boundary: no jsbsim, nothing of the truth side
 # ------------------------------------------------------------------------------------------
 
-FORBIDDEN_MODULES = ("jsbsim", "ucav_jsb.airframe", "ucav_jsb.actuator", "ucav_jsb.cosim")
+# Everything on the simulation, configuration and results side: the truth (JSBSim, airframe,
+# actuators, sensors, the lockstep), the scenario files, and the scoring of the detector's
+# answers against the truth.
+FORBIDDEN_MODULES = ("jsbsim", "ucav_jsb.sim", "ucav_jsb.config", "ucav_jsb.results",
+                     "ucav_jsb.batch", "ucav_jsb.api", "ucav_jsb.viz", "ucav_jsb.cli")
 
 
 def test_importing_the_detector_loads_no_truth_side_module() -> None:
     code = ("import ucav_jsb.detector, sys\n"
             "bad = [m for m in " + repr(FORBIDDEN_MODULES) + " if m in sys.modules]\n"
             "assert not bad, bad\n"
-            "assert 'jsbsim' not in sys.modules and 'ucav_jsb.airframe' not in sys.modules "
-            "and 'ucav_jsb.actuator' not in sys.modules and 'ucav_jsb.cosim' not in "
-            "sys.modules\n"
+            "assert 'jsbsim' not in sys.modules and 'ucav_jsb.sim.airframe' not in sys.modules "
+            "and 'ucav_jsb.sim.sensors' not in sys.modules and 'ucav_jsb.results.scoring' not "
+            "in sys.modules and 'ucav_jsb.config.scenario' not in sys.modules\n"
             "print('ok')\n")
     r = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True,
                        text=True, cwd=str(REPO), timeout=120)
@@ -162,15 +166,15 @@ def test_detector_sources_import_nothing_of_the_truth_side() -> None:
             assert "jsbsim" not in m.lower(), f"{f.name} imports {m}"
         # and no text-level way round the AST scan
         text = f.read_text()
-        for needle in ("import jsbsim", "from jsbsim", "from ..airframe", "from ..actuator",
-                       "from ..cosim", "ucav_jsb.airframe", "ucav_jsb.actuator",
-                       "ucav_jsb.cosim"):
+        for needle in ("import jsbsim", "from jsbsim", "from ..sim", "from ..config",
+                       "from ..results", "from ..batch", "from ..api", "ucav_jsb.sim",
+                       "ucav_jsb.config", "ucav_jsb.results", "import scoring", "lockstep"):
             assert needle not in text, f"{f.name} contains {needle!r}"
 
 
 def test_import_scan_sees_relative_imports() -> None:
     """The scanner itself: `from ..aircraft import x` in the package resolves to
-    ucav_jsb.aircraft (so `from ..airframe` would resolve to ucav_jsb.airframe)."""
+    ucav_jsb.aircraft (so `from ..sim import airframe` would resolve to ucav_jsb.sim)."""
     mods = _imported_modules(DETECTOR_DIR / "model.py")
     assert "ucav_jsb.aircraft" in mods
     assert "ucav_jsb.detector.config" in _imported_modules(DETECTOR_DIR / "estimator.py")
@@ -184,7 +188,7 @@ OUT_KEYS = ("current_model_a", "failure_est", "grade", "observable")
 
 
 def _scenario(**over):
-    from ucav_jsb.scenario import scenario_from_dict
+    from ucav_jsb.config.scenario import scenario_from_dict
 
     d = {"name": "detector-stream", "aircraft": "ucav", "duration_s": 8.0, "dt_s": 0.001,
          "initial": {"altitude_m": 3000.0, "airspeed_mps": 180.0, "heading_deg": 0.0},
@@ -199,7 +203,7 @@ def _scenario(**over):
 @pytest.fixture(scope="module")
 def captured_run():
     """A run with damage, every Sample the detector saw copied, and its per-sample outputs."""
-    from ucav_jsb.cosim import run_scenario
+    from ucav_jsb.api import simulate as run_scenario
 
     sc = _scenario()
     real = make_detector_factory(sc)
@@ -214,9 +218,6 @@ def captured_run():
             out = self.inner.update(sample)
             cap["outputs"].append(np.array([np.array(out[k], copy=True) for k in OUT_KEYS]))
             return out
-
-        def finalize(self, result):
-            self.inner.finalize(result)
 
     def factory(scenario, sensor_cfg, dt_s):
         inner = real(scenario, sensor_cfg, dt_s)
@@ -580,7 +581,7 @@ def test_config_accepts_valid_values() -> None:
 
 
 def test_scenario_with_bad_detector_block_names_the_key() -> None:
-    from ucav_jsb.scenario import ScenarioError
+    from ucav_jsb.config.scenario import ScenarioError
 
     with pytest.raises(ScenarioError) as exc:
         _scenario(detector={"windw_s": 0.4, "max_change": -1})

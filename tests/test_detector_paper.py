@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ucav_jsb.cosim import run_scenario
-from ucav_jsb.runner import detector_factory_for
-from ucav_jsb.scenario import load_scenario, scenario_from_dict
+from ucav_jsb.api import simulate as run_scenario
+from ucav_jsb.api import detector_factory_for
+from ucav_jsb.config.scenario import load_scenario, scenario_from_dict
 from ucav_jsb.surfaces import SURFACES
 
 REPO = Path(__file__).resolve().parents[1]

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ucav_jsb.metrics import DETECTION_WINDOW_S, expected_grades, score_events
+from ucav_jsb.results.scoring import DETECTION_WINDOW_S, expected_grades, score_events
 from ucav_jsb.surfaces import SURFACES
 
 EL = SURFACES.index("elevator_left")

@@ -84,7 +84,7 @@ def test_build_ships_aircraft_files(built_lib: Path) -> None:
     files = {p.relative_to(built_lib).as_posix() for p in built_lib.rglob("*") if p.is_file()}
     missing = [f for f in DATA_FILES if f not in files]
     assert not missing, f"not in the built package: {missing}"
-    assert "ucav_jsb/airframe.py" in files
+    assert "ucav_jsb/sim/airframe.py" in files
 
 
 def test_aircraft_root_finds_the_shipped_copy(built_lib: Path, tmp_path: Path) -> None:
@@ -108,7 +108,7 @@ def test_aircraft_root_finds_the_shipped_copy(built_lib: Path, tmp_path: Path) -
 FLY_INSTALLED = textwrap.dedent("""
     import json
     from ucav_jsb.aircraft import aircraft_root
-    from ucav_jsb.airframe import Airframe
+    from ucav_jsb.sim.airframe import Airframe
     root = aircraft_root()
     af = Airframe(root / "ucav", 0.001)
     tr = af.trim(3000.0, 180.0)

@@ -12,19 +12,15 @@ import pydantic
 import pytest
 import yaml
 
-from ucav_jsb import profiles
-from ucav_jsb.scenario import (
-    FILE_PATH,
-    Problem,
+from ucav_jsb.sim import profiles
+from ucav_jsb.config.dotted import get_dotted, parse_dotted, set_dotted
+from ucav_jsb.config.problems import FILE_PATH, Problem, ScenarioError
+from ucav_jsb.config.scenario import (
     Scenario,
-    ScenarioError,
-    get_dotted,
     load_scenario,
-    parse_dotted,
     resolve_aircraft_dir,
     scenario_from_dict,
     scenario_json_schema,
-    set_dotted,
     validate_file,
 )
 

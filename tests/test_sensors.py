@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from ucav_jsb.sensors import (
+from ucav_jsb.sim.sensors import (
     DEFAULT_TRAVEL_RAD,
     FLIGHT_STATE_FIELDS,
     NOISE_BLOCK_SAMPLES,

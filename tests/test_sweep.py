@@ -34,7 +34,9 @@ from sweep_helpers import (
 )
 
 from ucav_jsb.cli import main
-from ucav_jsb.sweep import case_id, case_seed, load_records, load_sweep, run_sweep, sweep_from_dict
+from ucav_jsb.batch.runner import run_sweep
+from ucav_jsb.batch.store import load_records
+from ucav_jsb.config.sweep import case_id, case_seed, load_sweep, sweep_from_dict
 
 CASE_FILE = re.compile(r"^\d{5}-[0-9a-f]{16}\.json$")
 CLI = [sys.executable, "-m", "ucav_jsb.cli"]

@@ -8,7 +8,9 @@ from pathlib import Path
 import pytest
 from sweep_helpers import RAISE_MESSAGE, RAISE_RATE, TESTS_DIR, comparable, csv_without, sweep_dict
 
-from ucav_jsb.sweep import load_records, run_sweep, sweep_from_dict
+from ucav_jsb.batch.runner import run_sweep
+from ucav_jsb.batch.store import load_records
+from ucav_jsb.config.sweep import sweep_from_dict
 
 distributed = pytest.importorskip("distributed")
 

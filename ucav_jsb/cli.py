@@ -16,7 +16,8 @@ from typing import NoReturn
 import click
 
 from ucav_jsb import __version__
-from ucav_jsb.scenario import Problem, scenario_json_schema, validate_file
+from ucav_jsb.config.problems import Problem
+from ucav_jsb.config.scenario import scenario_json_schema, validate_file
 
 EXIT_BAD_INPUT = 2  # the same code click uses for usage errors: "you gave me something wrong"
 
@@ -78,9 +79,9 @@ EXIT_RUN_FAILED = 1
 @click.option("--no-plots", is_flag=True, help="Skip the PNG figures.")
 def run(file: Path, out_dir: Path, overwrite: bool, no_plots: bool) -> None:
     """Fly the scenario FILE and write its outputs into a folder."""
-    from ucav_jsb.output import OutputError
-    from ucav_jsb.runner import run_to_dir
-    from ucav_jsb.scenario import ScenarioError, load_scenario
+    from ucav_jsb.api import run_to_dir
+    from ucav_jsb.config.scenario import ScenarioError, load_scenario
+    from ucav_jsb.results.files import OutputError
 
     try:
         scenario = load_scenario(file)
@@ -141,8 +142,9 @@ EXIT_CASES_FAILED = 3
 def sweep(file: Path, out_dir: Path, workers: int | None, scheduler: str | None,
           resume: bool, overwrite: bool, dry_run: bool, no_report: bool) -> None:
     """Run a batch damage sweep (grid x Monte Carlo over a base scenario)."""
-    from ucav_jsb.output import SWEEP_OUTPUTS, OutputError, prepare_dir
-    from ucav_jsb.sweep import SweepError, load_sweep, run_sweep
+    from ucav_jsb.batch.runner import run_sweep
+    from ucav_jsb.config.sweep import SweepError, load_sweep
+    from ucav_jsb.results.files import SWEEP_OUTPUTS, OutputError, prepare_dir
 
     try:
         sw = load_sweep(file)
@@ -189,7 +191,7 @@ def sweep(file: Path, out_dir: Path, workers: int | None, scheduler: str | None,
                f"{res.failed} failed, in {time.monotonic() - t0:.1f} s")
     click.echo(f"wrote {out_dir / 'summary.csv'}")
     if not no_report:
-        from ucav_jsb.report import build_report, headline
+        from ucav_jsb.viz.sweep_report import build_report, headline
 
         index = build_report(out_dir)
         h = headline(res.records)
@@ -209,7 +211,7 @@ def sweep(file: Path, out_dir: Path, workers: int | None, scheduler: str | None,
 @click.argument("out_dir", metavar="DIR", type=click.Path(path_type=Path))
 def report(out_dir: Path) -> None:
     """Rebuild a sweep's summary.csv and report/ from its saved case results."""
-    from ucav_jsb.report import build_report
+    from ucav_jsb.viz.sweep_report import build_report
 
     try:
         index = build_report(out_dir)

@@ -12,11 +12,11 @@ import sys
 
 
 def main() -> int:
-    runner_path = sys.argv[1] if len(sys.argv) > 1 else "ucav_jsb.sweep:run_case"
+    runner_path = sys.argv[1] if len(sys.argv) > 1 else "ucav_jsb.batch.runner:run_case"
     proto = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)
     sys.stdout = sys.stderr
-    from ucav_jsb.sweep import _import_runner
+    from ucav_jsb.batch.pool import _import_runner
 
     runner = _import_runner(runner_path)
     for line in sys.stdin:

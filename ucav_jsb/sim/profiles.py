@@ -10,7 +10,7 @@ Conventions shared by the periodic kinds (square, sine): before ``start_s`` the 
 at ``offset``; from ``start_s`` on it oscillates about ``offset``. Edges belong to the later
 segment (a step at ``at_s`` already has its new value at ``t == at_s``).
 
-This module knows nothing about YAML or validation; ``ucav_jsb.scenario`` checks the numbers
+This module knows nothing about YAML or validation; ``ucav_jsb.config.scenario`` checks the numbers
 and builds these objects.
 """
 

@@ -21,38 +21,34 @@ The sweep feature edits a scenario's plain-dict form (``Scenario.to_dict``) with
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from types import UnionType
-from typing import Annotated, Any, Literal, Union, get_args, get_origin
+from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import (
     AfterValidator,
-    BaseModel,
-    BeforeValidator,
     ConfigDict,
     Discriminator,
     Field,
-    GetCoreSchemaHandler,
-    GetJsonSchemaHandler,
     PrivateAttr,
     Tag,
     ValidationError,
     field_validator,
 )
-from pydantic.json_schema import JsonSchemaValue, SkipJsonSchema
-from pydantic_core import CoreSchema, PydanticCustomError, core_schema
+from pydantic.json_schema import SkipJsonSchema
+from pydantic_core import PydanticCustomError
 
-from ucav_jsb import profiles
+from ucav_jsb.fields import NonNegative, Positive, Real, _Range
+from ucav_jsb.fields import StrictModel as _Model
+from ucav_jsb.fields import fmt_number as _fmt
+from ucav_jsb.sim import profiles
 from ucav_jsb.surfaces import SURFACES
 
-FILE_PATH = "<file>"
-"""The Problem path for problems with the file as a whole (missing, not YAML, empty, ...)."""
+from .problems import (FILE_PATH, Problem, ScenarioError, _describe, _did_you_mean,
+                       problems_from_validation_error)
+from .yamlfile import read_yaml as _read_yaml
 
 COMMAND_CHANNELS: tuple[str, ...] = ("pitch_deg", "roll_deg", "heading_deg", "airspeed_mps")
 TURBULENCE_LEVELS: tuple[str, ...] = ("none", "light", "moderate", "severe")
@@ -64,153 +60,6 @@ DEFAULT_OUTPUT_RATE_HZ = 200.0
 # Relative tolerance for "is a whole number" checks on ratios of user-written decimals
 # (40 / 0.001 is 40000.000000000004 in binary floating point).
 _WHOLE_TOL = 1e-9
-
-
-# --------------------------------------------------------------------------------------------
-# Problems
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, slots=True)
-class Problem:
-    """One thing wrong with a scenario: where (a key path like ``damage[1].failure_rate``, or
-    ``<file>`` for the file as a whole) and what, in words a user can act on."""
-
-    path: str
-    message: str
-
-    def __str__(self) -> str:
-        return self.message if self.path == FILE_PATH else f"{self.path}: {self.message}"
-
-
-class ScenarioError(Exception):
-    """A scenario that cannot be used; ``problems`` lists every problem found."""
-
-    def __init__(self, problems: Sequence[Problem], source: str | Path | None = None) -> None:
-        self.problems: list[Problem] = list(problems)
-        self.source = source
-        super().__init__(str(self))
-
-    def __str__(self) -> str:
-        n = len(self.problems)
-        where = f" in {self.source}" if self.source is not None else ""
-        head = f"{n} problem{'s' if n != 1 else ''}{where}"
-        return head + "".join(f"\n  {p}" for p in self.problems)
-
-
-def format_path(loc: Iterable[str | int]) -> str:
-    """``('damage', 1, 'failure_rate')`` -> ``'damage[1].failure_rate'``."""
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += f".{part}" if out else str(part)
-    return out
-
-
-def _fmt(x: Any) -> str:
-    """A number as a user wrote it: 3000 not 3000.0, 1.3 not 1.3000000000000003 where exact."""
-    if isinstance(x, float) and x.is_integer() and abs(x) < 1e15:
-        return str(int(x))
-    if isinstance(x, float):
-        return repr(x)
-    return str(x)
-
-
-def _describe(value: Any) -> str:
-    """A short description of a bad input for '(got ...)'."""
-    if value is None:
-        return "an empty value"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, list | tuple):
-        return "a list"
-    if isinstance(value, bool):
-        return repr(value)  # YAML 1.1 reads yes/no/on/off as booleans: show it plainly
-    if isinstance(value, int | float):
-        return _fmt(value)
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _did_you_mean(word: Any, options: Iterable[Any]) -> str | None:
-    options = [str(o) for o in options]
-    best = difflib.get_close_matches(str(word), options, n=1, cutoff=0.6)
-    return best[0] if best else None
-
-
-# --------------------------------------------------------------------------------------------
-# Field types
-# --------------------------------------------------------------------------------------------
-
-
-def _reject_bool(v: Any) -> Any:
-    # pydantic's lax float accepts True/False; a YAML 'yes' where a number belongs is a mistake.
-    if isinstance(v, bool):
-        raise PydanticCustomError("number_type", "must be a number (got {got})", {"got": repr(v)})
-    return v
-
-
-@dataclass(frozen=True, slots=True)
-class _Range:
-    """Annotation for a bounded float: one readable message naming both bounds, and the bounds
-    in the JSON Schema. (pydantic's ge/le report one side at a time, in its own words.)"""
-
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    hi_open: bool = False
-    unit: str = ""
-
-    def _ok(self, x: float) -> bool:
-        if self.lo is not None and (x <= self.lo if self.lo_open else x < self.lo):
-            return False
-        return not (self.hi is not None and (x >= self.hi if self.hi_open else x > self.hi))
-
-    def describe(self) -> str:
-        u = f" {self.unit}" if self.unit else ""
-        if self.lo is not None and self.hi is not None and not (self.lo_open or self.hi_open):
-            return f"between {_fmt(self.lo)} and {_fmt(self.hi)}{u}"
-        parts = []
-        if self.lo is not None:
-            parts.append(f"{'>' if self.lo_open else '>='} {_fmt(self.lo)}{u}")
-        if self.hi is not None:
-            parts.append(f"{'<' if self.hi_open else '<='} {_fmt(self.hi)}{u}")
-        return " and ".join(parts)
-
-    def _check(self, x: float) -> float:
-        if not self._ok(x):
-            raise PydanticCustomError(
-                "range", "must be {range} (got {got})", {"range": self.describe(), "got": _fmt(x)}
-            )
-        return x
-
-    def __get_pydantic_core_schema__(
-        self, source: Any, handler: GetCoreSchemaHandler
-    ) -> CoreSchema:
-        return core_schema.no_info_after_validator_function(self._check, handler(source))
-
-    def __get_pydantic_json_schema__(
-        self, schema: CoreSchema, handler: GetJsonSchemaHandler
-    ) -> JsonSchemaValue:
-        js = handler(schema)
-        if self.lo is not None:
-            js["exclusiveMinimum" if self.lo_open else "minimum"] = self.lo
-        if self.hi is not None:
-            js["exclusiveMaximum" if self.hi_open else "maximum"] = self.hi
-        return js
-
-
-Real = Annotated[float, BeforeValidator(_reject_bool)]
-"""Any finite number (finiteness comes from ``allow_inf_nan=False`` on every model)."""
-NonNegative = Annotated[float, BeforeValidator(_reject_bool), _Range(lo=0.0, unit="s")]
-Positive = Annotated[float, BeforeValidator(_reject_bool), _Range(lo=0.0, lo_open=True, unit="s")]
-
-
-class _Model(BaseModel):
-    # Unknown keys are errors (with did-you-mean), inf/nan are not numbers, values are frozen.
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 # --------------------------------------------------------------------------------------------
@@ -471,7 +320,7 @@ class Scenario(_Model):
     )
     sensors: dict[str, Any] = Field(
         default_factory=lambda: {"seed": 0},
-        description="Sensor configuration (ucav_jsb.sensors.SensorConfig.from_mapping); "
+        description="Sensor configuration (ucav_jsb.sim.sensors.SensorConfig.from_mapping); "
         "'seed' seeds every random draw.",
     )
     turbulence: Literal["none", "light", "moderate", "severe"] = "none"
@@ -613,119 +462,6 @@ def resolve_aircraft_dir(name_or_path: str, base_dir: str | Path) -> Path:
 # --------------------------------------------------------------------------------------------
 # pydantic errors -> Problems
 # --------------------------------------------------------------------------------------------
-
-
-def _unwrap(tp: Any) -> Any:
-    """Strip Annotated and Optional so the walker sees the shape of a type."""
-    while True:
-        origin = get_origin(tp)
-        if origin is Annotated:
-            tp = get_args(tp)[0]
-        elif origin in (Union, UnionType):
-            members = [a for a in get_args(tp) if a is not type(None)]
-            if len(members) == 1:
-                tp = members[0]
-            else:
-                return tp
-        else:
-            return tp
-
-
-def _step(tp: Any, key: str | int) -> tuple[Any, bool]:
-    """The type one loc element below ``tp``, and whether that element was a union tag (which
-    pydantic puts in error locations but the user never wrote)."""
-    tp = _unwrap(tp)
-    if isinstance(tp, type) and issubclass(tp, BaseModel):
-        field = tp.model_fields.get(key) if isinstance(key, str) else None
-        return (field.annotation if field else None), False
-    origin = get_origin(tp)
-    if origin in (list, tuple) and isinstance(key, int):
-        return get_args(tp)[0], False
-    if origin is dict:
-        return get_args(tp)[1], False
-    if origin in (Union, UnionType):
-        for member in get_args(tp):
-            if get_origin(member) is Annotated and any(
-                isinstance(m, Tag) and m.tag == key for m in member.__metadata__
-            ):
-                return get_args(member)[0], True
-    return None, False
-
-
-def _walk(root: Any, loc: Sequence[str | int]) -> tuple[list[str | int], Any, Any, list[str]]:
-    """(loc without union tags, the type at loc, the type of its parent, the tags passed)."""
-    shown: list[str | int] = []
-    tags: list[str] = []
-    tp, parent = root, None
-    for key in loc:
-        parent = tp
-        tp, is_tag = _step(tp, key) if tp is not None else (None, False)
-        if is_tag:
-            tags.append(str(key))
-        else:
-            shown.append(key)
-    return shown, tp, parent, tags
-
-
-def _message(err: Mapping[str, Any], leaf: Any, parent: Any, tags: list[str]) -> str:
-    kind = err["type"]
-    got = err.get("input")
-    loc = err["loc"]
-    if kind == "missing":
-        profile = [t for t in tags if t in _SPEC_BY_KIND]
-        return f"required for a {profile[-1]!r} profile" if profile else "required"
-    if kind == "extra_forbidden":
-        parent_model = _unwrap(parent)
-        allowed = (
-            list(parent_model.model_fields)
-            if isinstance(parent_model, type) and issubclass(parent_model, BaseModel)
-            else []
-        )
-        guess = _did_you_mean(loc[-1], allowed)
-        if guess:
-            return f"unknown key; did you mean {guess!r}?"
-        return f"unknown key (expected one of: {', '.join(allowed)})" if allowed else "unknown key"
-    if kind == "literal_error":
-        options = [str(o) for o in get_args(_unwrap(leaf))] if leaf is not None else []
-        field = loc[-1] if loc and isinstance(loc[-1], str) else "value"
-        guess = _did_you_mean(got, options) if isinstance(got, str) else None
-        listing = ", ".join(options) if options else err["ctx"].get("expected", "")
-        if guess:
-            return f"unknown {field} {_describe(got)}; did you mean {guess!r}? (one of: {listing})"
-        return f"must be one of: {listing} (got {_describe(got)})"
-    if kind in ("float_type", "float_parsing", "number_type"):
-        return f"must be a number (got {_describe(got)})"
-    if kind in ("int_type", "int_parsing", "int_from_float"):
-        return f"must be an integer (got {_describe(got)})"
-    if kind == "finite_number":
-        return f"must be a finite number (got {_describe(got)})"
-    if kind in ("dict_type", "model_type", "model_attributes_type"):
-        return f"must be a mapping (got {_describe(got)})"
-    if kind in ("list_type", "tuple_type"):
-        return f"must be a list (got {_describe(got)})"
-    if kind == "string_type":
-        return f"must be a string (got {_describe(got)})"
-    if kind == "string_too_short":
-        return "must not be empty"
-    # Our own PydanticCustomErrors already read well; anything else: pydantic's words, tidied.
-    msg = str(err["msg"])
-    msg = re.sub(r"^Value error, ", "", msg)
-    msg = re.sub(r"^Input should be ", "must be ", msg)
-    return msg
-
-
-def problems_from_validation_error(
-    err: ValidationError, root: Any = Scenario, prefix: Sequence[str | int] = ()
-) -> list[Problem]:
-    """pydantic's errors as Problems with user key paths (union tags dropped) and plain words.
-    ``root`` is the model validated (for did-you-mean); ``prefix`` is where it sits."""
-    out = []
-    for e in err.errors(include_url=False):
-        shown, leaf, parent, tags = _walk(root, e["loc"])
-        if e["type"] == "profile_kind" and isinstance(e.get("input"), Mapping):
-            shown = [*shown, "kind"]
-        out.append(Problem(format_path([*prefix, *shown]), _message(e, leaf, parent, tags)))
-    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -871,7 +607,7 @@ def _check_sensors(data: Mapping[str, Any], bad: set[str]) -> list[Problem]:
     sensors = data.get("sensors", {"seed": 0})
     if "sensors" in bad or not isinstance(sensors, Mapping):
         return []
-    from ucav_jsb.sensors import SensorConfig
+    from ucav_jsb.sim.sensors import SensorConfig
 
     problems: list[Problem] = []
     try:
@@ -948,7 +684,7 @@ def scenario_from_dict(
     try:
         model = Scenario.model_validate(data)
     except ValidationError as exc:
-        problems += problems_from_validation_error(exc)
+        problems += problems_from_validation_error(exc, Scenario)
 
     bad = {p.path for p in problems}
     problems += _check_timing(data, bad)
@@ -980,66 +716,6 @@ def _check_detector(data: Mapping[str, Any], bad: set[str]) -> list[Problem]:
     return []
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that notes duplicate keys: PyYAML silently keeps the last one, which would
-    quietly drop, say, a whole ``damage:`` list written twice."""
-
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self.duplicates: list[tuple[str, int]] = []
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: set[tuple[str, str]] = set()
-        for key_node, _ in node.value:
-            # Scalar keys only, and not '<<' merges (overriding a merged key is the point).
-            if isinstance(key_node, yaml.ScalarNode) and key_node.value != "<<":
-                key = (key_node.tag, key_node.value)
-                if key in seen:
-                    self.duplicates.append((key_node.value, key_node.start_mark.line + 1))
-                seen.add(key)
-        return super().construct_mapping(node, deep)
-
-
-def _read_yaml(path: Path) -> tuple[Any, list[Problem]]:
-    """The file's data and the duplicate-key problems; ScenarioError if unreadable."""
-
-    def fail(message: str) -> ScenarioError:
-        return ScenarioError([Problem(FILE_PATH, message)], path)
-
-    if not path.exists():
-        raise fail(f"no such file: {path}")
-    if path.is_dir():
-        raise fail(f"{path} is a directory, not a scenario file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise fail("not a text file (not UTF-8)") from None
-    except OSError as exc:
-        raise fail(f"cannot read: {exc.strerror or exc}") from None
-
-    loader = _StrictLoader(text)
-    try:
-        data = loader.get_single_data()
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        what = ": ".join(s for s in (exc.context, exc.problem) if s)
-        raise fail(f"not valid YAML{where}: {what}") from None
-    except yaml.YAMLError as exc:
-        raise fail(f"not valid YAML: {exc}") from None
-    finally:
-        loader.dispose()
-
-    if data is None:
-        raise fail("the file is empty (expected a mapping of scenario keys)")
-    if not isinstance(data, Mapping):
-        raise fail(f"top level must be a mapping of scenario keys (got {_describe(data)})")
-    dupes = [
-        Problem(FILE_PATH, f"line {line}: duplicate key {key!r} (YAML would keep only the last)")
-        for key, line in loader.duplicates
-    ]
-    return data, dupes
-
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file; ScenarioError lists every problem."""
@@ -1063,77 +739,3 @@ def validate_file(path: str | Path) -> list[Problem]:
     return []
 
 
-# --------------------------------------------------------------------------------------------
-# Dotted keys (for sweeps: "damage[0].failure_rate" -> the value in a scenario dict)
-# --------------------------------------------------------------------------------------------
-
-_DOTTED_TOKEN = re.compile(r"(?:^|\.)([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
-
-
-def parse_dotted(path: str) -> list[str | int]:
-    """``'damage[0].failure_rate'`` -> ``['damage', 0, 'failure_rate']``; ValueError if
-    malformed."""
-    parts: list[str | int] = []
-    pos = 0
-    while pos < len(path):
-        m = _DOTTED_TOKEN.match(path, pos)
-        if m is None or (m.group(1) is not None and pos > 0 and path[pos] != "."):
-            raise ValueError(f"malformed key path {path!r} (expected e.g. damage[0].failure_rate)")
-        parts.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
-        pos = m.end()
-    if not parts or not isinstance(parts[0], str):
-        raise ValueError(f"malformed key path {path!r} (expected e.g. damage[0].failure_rate)")
-    return parts
-
-
-def _descend(container: Any, key: str | int, path: str, create: bool) -> Any:
-    where = format_path([key]) if isinstance(key, int) else key
-    if isinstance(key, int):
-        if not isinstance(container, list):
-            raise ScenarioError([Problem(path, f"{where}: not a list here")])
-        if not 0 <= key < len(container):
-            raise ScenarioError(
-                [Problem(path, f"index {key} out of range (the list has {len(container)} entries)")]
-            )
-        return container[key]
-    if not isinstance(container, dict):
-        raise ScenarioError([Problem(path, f"cannot set {key!r}: its parent is not a mapping")])
-    if key not in container:
-        if not create:
-            raise ScenarioError([Problem(path, f"no key {key!r}")])
-        container[key] = {}
-    return container[key]
-
-
-def get_dotted(d: Mapping[str, Any], path: str) -> Any:
-    """The value at a key path in a scenario dict; ScenarioError if it is not there."""
-    try:
-        parts = parse_dotted(path)
-    except ValueError as exc:
-        raise ScenarioError([Problem(path, str(exc))]) from None
-    node: Any = d
-    for key in parts:
-        node = _descend(node, key, path, create=False)
-    return node
-
-
-def set_dotted(d: dict[str, Any], path: str, value: Any) -> None:
-    """Set the value at a key path in a scenario dict, in place (copy first to keep a base:
-    ``Scenario.to_dict()`` returns a fresh dict each call). Missing mappings on the way are
-    created (``output.rate_hz`` with no ``output``); list indices must exist. Re-validate the
-    result with ``scenario_from_dict``. ScenarioError if the path cannot be followed."""
-    try:
-        parts = parse_dotted(path)
-    except ValueError as exc:
-        raise ScenarioError([Problem(path, str(exc))]) from None
-    node: Any = d
-    for key in parts[:-1]:
-        node = _descend(node, key, path, create=True)
-    last = parts[-1]
-    if isinstance(last, int):
-        _descend(node, last, path, create=False)  # checks list and range
-        node[last] = value
-    elif isinstance(node, dict):
-        node[last] = value
-    else:
-        raise ScenarioError([Problem(path, f"cannot set {last!r}: its parent is not a mapping")])

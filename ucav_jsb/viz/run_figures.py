@@ -9,8 +9,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .cosim import RunResult
-from .surfaces import SURFACES
+from ucav_jsb.sim.lockstep import RunResult
+from ucav_jsb.surfaces import SURFACES
 
 
 def _fig(rows: int, height: float = 2.3) -> tuple[Figure, list]:

@@ -29,10 +29,10 @@ from numba import njit
 
 from .actuator import ActuatorBank, load_actuator_params
 from .airframe import Airframe, AirframeError, FLIGHT_STATE
-from .scenario import Scenario
+from ucav_jsb.config.scenario import Scenario
 from .sensors import SensorConfig, SensorSuite
-from .surfaces import SURFACES
-from .units import DEG, RAD_TO_DEG
+from ucav_jsb.surfaces import SURFACES
+from ucav_jsb.units import DEG, RAD_TO_DEG
 
 # Envelope the run must stay in; outside it the result is not physics we trust.
 ENVELOPE = {"altitude_m": (0.0, 20000.0), "airspeed_mps": (40.0, 400.0),
@@ -76,6 +76,7 @@ class RunResult:
     events: list[dict[str, Any]]
     trim: dict[str, float]
     extra: dict[str, Any] = field(default_factory=dict)
+    detector: Any = None  # the detector object that flew, for the run layer's scoring
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)]
@@ -272,8 +273,7 @@ def run_scenario(scenario: Scenario, detector_factory: Callable | None = None,
         scenario_name=name, columns=cols, data=rec, completed=error is None, error=error,
         error_time_s=error_time, sim_time_s=(k * dt if error is None else (error_time or 0.0)),
         wall_time_s=wall, events=events, trim=trim_d)
-    if detector is not None and hasattr(detector, "finalize"):
-        detector.finalize(result)
+    result.detector = detector
     return result
 
 

@@ -35,7 +35,7 @@ Controller, per step k (e = delta_cmd - delta, delta_cmd clipped to the travel):
   the direction that brings U back inside +-supply.
 
 The PID sees the actuator's own true deflection. The rig's potentiometer noise and ADC
-quantisation are modelled in the sensor layer (``ucav_jsb.sensors``), which is what the
+quantisation are modelled in the sensor layer (``ucav_jsb.sim.sensors``), which is what the
 detector reads; feeding noise into this loop as well would count it twice.
 
 No jsbsim here: the co-simulation moves commands and hinge moments in and positions out.

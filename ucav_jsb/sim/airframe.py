@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .surfaces import SURFACES
-from .units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT, PSF_TO_PA,
+from ucav_jsb.surfaces import SURFACES
+from ucav_jsb.units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT, PSF_TO_PA,
                     RAD_TO_DEG, RANKINE_TO_K, SLUGFT3_TO_KGM3)
 
 # JSBSim prints a banner from C++ unless told otherwise; the library never prints.

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # the sweep's parent and Dask tasks import this module without the physics
-    from .cosim import RunResult
+    from ucav_jsb.sim.lockstep import RunResult
 
 CSV_FLOAT_FORMAT = "%.7g"
 # mkstemp creates its file 0600; the renamed file should get the permissions open() would give.

@@ -13,9 +13,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .output import atomic_write_text
-from .surfaces import SURFACES
-from .sweep import load_records, summary_rows, write_summary_csv
+from ucav_jsb.results.files import atomic_write_text
+from ucav_jsb.surfaces import SURFACES
+from ucav_jsb.batch.store import load_records, summary_rows, write_summary_csv
 
 OUTCOMES = ("detected", "wrong_grade", "missed", "unobservable")
 

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .surfaces import SURFACES
+from ucav_jsb.surfaces import SURFACES
 
 DETECTION_WINDOW_S = 5.0
 
