@@ -102,7 +102,7 @@ def main() -> None:
 
     sweep = make_sweep(args.cases, args.duration)
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
-          f"{len(sweep.cases)} cases of {args.duration:g} s; OPENBLAS_NUM_THREADS="
+          f"{len(sweep.cases())} cases of {args.duration:g} s; OPENBLAS_NUM_THREADS="
           f"{os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     try:
@@ -110,7 +110,7 @@ def main() -> None:
         from ucav_jsb.batch.runner import run_sweep
         from ucav_jsb.config.sweep import sweep_from_dict
 
-        warm = sweep_from_dict({"base": sweep.cases[0].scenario, "grid": {}}, Path.cwd())
+        warm = sweep_from_dict({"base": sweep.cases()[0].scenario, "grid": {}}, Path.cwd())
         run_sweep(warm, tmp / "warm", workers=1)
 
         best: dict[str, tuple[float, list[dict]]] = {}
@@ -132,7 +132,7 @@ def main() -> None:
                 if "dask" not in best or r[0] < best["dask"][0]:
                     best["dask"] = r
 
-        n = len(sweep.cases)
+        n = len(sweep.cases())
         r1 = describe("1 worker", n, *best["1 worker"], slots=1)
         r2 = describe("2 workers", n, *best["2 workers"], slots=2)
         rd = describe("dask", n, *best["dask"], slots=2) if "dask" in best else float("nan")

@@ -81,40 +81,40 @@ def test_cases_are_the_grid_product_in_file_order_times_runs(tmp_path: Path) -> 
     expected = [(s, f, run) for s in GRID["damage[0].surface"]
                 for f in GRID["damage[0].failure_rate"] for run in range(2)]
     got = [(c.values["damage[0].surface"], c.values["damage[0].failure_rate"], c.run)
-           for c in sw.cases]
+           for c in sw.cases()]
     assert got == expected
-    assert [c.index for c in sw.cases] == list(range(12))
-    for c in sw.cases:  # the swept values are in the resolved scenario the case flies
+    assert [c.index for c in sw.cases()] == list(range(12))
+    for c in sw.cases():  # the swept values are in the resolved scenario the case flies
         assert c.scenario["damage"][0]["surface"] == c.values["damage[0].surface"]
         assert c.scenario["damage"][0]["failure_rate"] == c.values["damage[0].failure_rate"]
         assert c.scenario["duration_s"] == BASE["duration_s"]
         assert c.scenario["sensors"]["seed"] == c.seed
-    assert len({c.case_id for c in sw.cases}) == 12
+    assert len({c.case_id for c in sw.cases()}) == 12
 
 
 def test_seeds_come_from_seedsequence_of_root_and_index(tmp_path: Path) -> None:
     root = 2026
     sw = sweep_from_dict(sweep_dict(GRID, runs=2, seed=root), tmp_path)
-    children = np.random.SeedSequence(root).spawn(len(sw.cases))
-    for c in sw.cases:
+    children = np.random.SeedSequence(root).spawn(len(sw.cases()))
+    for c in sw.cases():
         mine = np.random.SeedSequence(root, spawn_key=(c.index,))
         want = int(mine.generate_state(1, dtype=np.uint32)[0])
         # spawn() gives child i the spawn_key (i,): the same stream, computed another way
         assert want == int(children[c.index].generate_state(1, dtype=np.uint32)[0])
         assert c.seed == want == case_seed(root, c.index)
-    assert len({c.seed for c in sw.cases}) == len(sw.cases)
+    assert len({c.seed for c in sw.cases()}) == len(sw.cases())
     # another root seed: other seeds, other ids
     other = sweep_from_dict(sweep_dict(GRID, runs=2, seed=root + 1), tmp_path)
     assert all(a.seed != b.seed and a.case_id != b.case_id
-               for a, b in zip(sw.cases, other.cases))
+               for a, b in zip(sw.cases(), other.cases()))
 
 
 def test_case_ids_are_deterministic_and_follow_the_values(tmp_path: Path) -> None:
     path = write_sweep(tmp_path / "s.yaml", sweep_dict(GRID, seed=3))
     a, b = load_sweep(path), load_sweep(path)
-    ids = [c.case_id for c in a.cases]
-    assert ids == [c.case_id for c in b.cases]
-    assert all(c.case_id == case_id(c.scenario) for c in a.cases)
+    ids = [c.case_id for c in a.cases()]
+    assert ids == [c.case_id for c in b.cases()]
+    assert all(c.case_id == case_id(c.scenario) for c in a.cases())
     # ... and in another process (another PYTHONHASHSEED): the dry run lists the same ids
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
     out = subprocess.run([*CLI, "sweep", str(path), "-o", str(tmp_path / "o"), "--dry-run"],
@@ -124,7 +124,7 @@ def test_case_ids_are_deterministic_and_follow_the_values(tmp_path: Path) -> Non
     # one changed grid value changes the ids of exactly the cases that carry it
     grid2 = {**GRID, "damage[0].failure_rate": [0.2, 0.6, 0.8]}
     changed = load_sweep(write_sweep(tmp_path / "s2.yaml", sweep_dict(grid2, seed=3)))
-    for old, new in zip(a.cases, changed.cases):
+    for old, new in zip(a.cases(), changed.cases()):
         if old.values["damage[0].failure_rate"] == 0.5:
             assert new.case_id != old.case_id
         else:
@@ -132,7 +132,7 @@ def test_case_ids_are_deterministic_and_follow_the_values(tmp_path: Path) -> Non
     # a changed base value changes every id
     longer = load_sweep(write_sweep(tmp_path / "s3.yaml",
                                     sweep_dict(GRID, seed=3, duration_s=3.5)))
-    assert all(x.case_id != y.case_id for x, y in zip(a.cases, longer.cases))
+    assert all(x.case_id != y.case_id for x, y in zip(a.cases(), longer.cases()))
 
 
 # --------------------------------------------------------------------------------------------
@@ -201,8 +201,8 @@ def test_dry_run_lists_the_cases_and_writes_nothing(tmp_path: Path) -> None:
     result = invoke("sweep", str(path), "-o", str(out), "--dry-run")
     assert result.exit_code == 0, result.stderr
     lines = result.stdout.splitlines()
-    assert lines[-1] == f"{len(sw.cases)} cases"
-    for c, line in zip(sw.cases, lines):
+    assert lines[-1] == f"{len(sw.cases())} cases"
+    for c, line in zip(sw.cases(), lines):
         assert line.split()[:3] == [str(c.index), c.case_id, f"seed={c.seed}"]
         assert json.dumps(c.values["damage[0].surface"]) in line
     assert not out.exists()
@@ -238,8 +238,8 @@ def test_results_do_not_depend_on_the_worker_count(pool_runs) -> None:
         assert a["summary"] == b["summary"]
         assert comparable(a) == comparable(b)
     sw = load_sweep(Path(out1).parent / "det.yaml")
-    assert [r["seed"] for r in rec1] == [c.seed for c in sw.cases]
-    assert [r["case_id"] for r in rec1] == [c.case_id for c in sw.cases]
+    assert [r["seed"] for r in rec1] == [c.seed for c in sw.cases()]
+    assert [r["case_id"] for r in rec1] == [c.case_id for c in sw.cases()]
     # summary.csv: identical but for the wall time
     t1 = (out1 / "summary.csv").read_text()
     t2 = (out2 / "summary.csv").read_text()
@@ -353,7 +353,7 @@ def test_kill_then_resume_loses_and_duplicates_nothing(tmp_path: Path) -> None:
     assert sorted(r["index"] for r in recs) == list(range(len(rates)))  # each case once
     sw = load_sweep(path)
     assert {(r["index"], r["case_id"]) for r in recs} == {(c.index, c.case_id)
-                                                          for c in sw.cases}
+                                                          for c in sw.cases()}
     for name, (blob, mtime) in before.items():  # the cases finished before are untouched
         p = cases / name
         assert p.read_bytes() == blob and p.stat().st_mtime_ns == mtime, name
@@ -383,7 +383,7 @@ def test_resume_after_the_sweep_changed_keeps_one_record_per_case(tmp_path: Path
     res = run_sweep(second, out, workers=1, resume=True)
     assert (res.skipped, res.ran) == (1, 1)
     assert [(r["index"], r["case_id"]) for r in res.records] == [
-        (c.index, c.case_id) for c in second.cases]
+        (c.index, c.case_id) for c in second.cases()]
     rows = csv_without((out / "summary.csv").read_text())
     assert sorted(r["failure_rate"] for r in rows) == ["0.3", "0.6"]
     assert len(load_records(out)) == 2  # what `report` reads: this sweep's records only

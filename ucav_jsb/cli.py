@@ -151,10 +151,10 @@ def sweep(file: Path, out_dir: Path, workers: int | None, scheduler: str | None,
     except SweepError as exc:
         _fail(file, exc.problems)
     if dry_run:
-        for c in sw.cases:
+        for c in sw.cases():
             vals = ", ".join(f"{k}={json.dumps(v)}" for k, v in c.values.items())
             click.echo(f"{c.index:5d} {c.case_id} seed={c.seed} {vals}")
-        click.echo(f"{len(sw.cases)} cases")
+        click.echo(f"{len(sw.cases())} cases")
         return
     if not resume:
         try:
@@ -166,7 +166,7 @@ def sweep(file: Path, out_dir: Path, workers: int | None, scheduler: str | None,
     tty = sys.stderr.isatty()
     bar = None
     if tty:
-        bar = click.progressbar(length=len(sw.cases), label=f"sweep {sw.name}",
+        bar = click.progressbar(length=len(sw.cases()), label=f"sweep {sw.name}",
                                 file=sys.stderr, show_eta=True, show_pos=True)
         bar.__enter__()
 

@@ -66,13 +66,13 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: int | None = None,
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
     manifest = {"name": sweep.name, "source": str(sweep.source) if sweep.source else None,
                 "grid_keys": sweep.grid_keys, "root_seed": sweep.root_seed,
-                "runs": sweep.runs, "cases": [c.to_json() for c in sweep.cases]}
+                "runs": sweep.runs, "cases": [c.to_json() for c in sweep.cases()]}
     atomic_write_text(out_dir / "sweep.json", json.dumps(manifest, indent=1) + "\n")
     for tmp in (out_dir / "cases").glob(".*.json.*"):  # left by a kill mid-write
         tmp.unlink(missing_ok=True)
     done_ids = set()
     if resume:
-        current = {(c.index, c.case_id) for c in sweep.cases}
+        current = {(c.index, c.case_id) for c in sweep.cases()}
         for p in sorted((out_dir / "cases").glob("*.json")):
             try:
                 r = json.loads(p.read_text())
@@ -87,8 +87,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, workers: int | None = None,
                 stale = out_dir / "cases_stale"
                 stale.mkdir(exist_ok=True)
                 os.replace(p, stale / p.name)
-    todo = [c.to_json() for c in sweep.cases if (c.index, c.case_id) not in done_ids]
-    state = SweepRun(total=len(sweep.cases), skipped=len(sweep.cases) - len(todo), ran=0,
+    todo = [c.to_json() for c in sweep.cases() if (c.index, c.case_id) not in done_ids]
+    state = SweepRun(total=len(sweep.cases()), skipped=len(sweep.cases()) - len(todo), ran=0,
                      failed=0)
     lock = threading.Lock()
 

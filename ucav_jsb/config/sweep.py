@@ -53,12 +53,18 @@ class Case:
 
 @dataclass
 class Sweep:
+    """A validated sweep: every case already built and checked."""
+
     name: str
     source: Path | None
-    cases: list[Case]
+    case_list: list[Case]
     grid_keys: list[str]
     root_seed: int
     runs: int
+
+    def cases(self) -> list[Case]:
+        """The cases in index order (a copy of the list; the cases themselves are frozen)."""
+        return list(self.case_list)
 
 
 def case_seed(root_seed: int, index: int) -> int:
