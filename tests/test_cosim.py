@@ -18,10 +18,21 @@ import yaml
 
 from ucav_jsb.sim.actuator import ActuatorBank, load_actuator_params
 from ucav_jsb.api import simulate as run_scenario
-from ucav_jsb.sim.lockstep import RunResult, columns
-from ucav_jsb.api import run_to_dir
+from ucav_jsb.results.columns import column_names, markdown_table
+from ucav_jsb.results.run import RunResult
+
 from ucav_jsb.config.scenario import scenario_from_dict
 from ucav_jsb.surfaces import SURFACES
+
+
+def run_to_dir(scenario, out: Path, plots: bool = True) -> RunResult:
+    result = run_scenario(scenario)
+    result.save(out, plots=plots)
+    return result
+
+
+def columns() -> list[str]:
+    return column_names(with_detector=False)
 
 ROOT = Path(__file__).resolve().parents[1]
 ACTUATORS_YAML = ROOT / "aircraft" / "ucav" / "actuators.yaml"
@@ -253,7 +264,7 @@ def test_same_scenario_gives_byte_identical_csv(tmp_path: Path) -> None:
 def test_moderate_turbulence_is_repeatable() -> None:
     r1 = fly(_noisy(3, "moderate"))
     r2 = fly(_noisy(3, "moderate"))
-    assert np.array_equal(r1.data, r2.data)
+    assert np.array_equal(r1.timeseries.to_numpy(), r2.timeseries.to_numpy())
     assert r1["alpha_deg"].std() > 0.05  # it really is turbulent (measured 0.46 deg rms)
 
 
@@ -344,6 +355,19 @@ def test_csv_has_every_documented_column(written: Path) -> None:
     assert not missing, missing
     assert len(header) == len(set(header)), "duplicate column names"
     assert set(columns()) <= set(header)  # the library's own list, detector columns aside
+
+
+def test_readme_column_table_is_the_library_table() -> None:
+    """The README's table is generated from results.columns (paste markdown_table())."""
+    assert markdown_table() in README.read_text()
+
+
+def test_flight_columns_follow_the_airframe_flight_state() -> None:
+    from ucav_jsb.results.columns import FLIGHT
+    from ucav_jsb.sim.airframe import FLIGHT_STATE
+
+    assert [c.name for c in FLIGHT] == [
+        f.replace("_rad_s", "_dps").replace("_rad", "_deg") for f in FLIGHT_STATE]
 
 
 def test_csv_truth_columns_are_complete_numbers(written: Path) -> None:

@@ -31,7 +31,7 @@ from ucav_jsb.detector import (
     FailureDetector,
     OnboardModel,
 )
-from ucav_jsb.api import detector_factory_for as make_detector_factory
+from ucav_jsb.api import _detector_factory as make_detector_factory
 from ucav_jsb.surfaces import SURFACES
 
 # the submodule (the package's name `isa` is the function it re-exports)
@@ -202,34 +202,40 @@ def _scenario(**over):
 
 @pytest.fixture(scope="module")
 def captured_run():
-    """A run with damage, every Sample the detector saw copied, and its per-sample outputs."""
-    from ucav_jsb.api import simulate as run_scenario
+    """A run with damage, every Sample the detector saw copied, and its per-sample outputs
+    (through simulate's per-sample callback)."""
+    from ucav_jsb.api import simulate
 
     sc = _scenario()
-    real = make_detector_factory(sc)
-    cap = {"samples": [], "outputs": [], "sample_dt": None, "inner": None}
+    cap = {"samples": [], "outputs": []}
 
-    class Capture:
-        def __init__(self, inner):
-            self.inner = inner
+    def on_sample(sample, out):
+        cap["samples"].append(sample.copy())
+        cap["outputs"].append(np.array([np.array(out[k], copy=True) for k in OUT_KEYS]))
 
-        def update(self, sample):
-            cap["samples"].append(sample.copy())
-            out = self.inner.update(sample)
-            cap["outputs"].append(np.array([np.array(out[k], copy=True) for k in OUT_KEYS]))
-            return out
-
-    def factory(scenario, sensor_cfg, dt_s):
-        inner = real(scenario, sensor_cfg, dt_s)
-        cap["sample_dt"] = sensor_cfg.sample_period_s or dt_s
-        cap["inner"] = inner
-        return Capture(inner)
-
-    result = run_scenario(sc, factory)
+    result = simulate(sc, on_sample=on_sample)
     assert result.completed, result.error
+    period = _sensor_period(sc)
+    cap["sample_dt"] = period
     cap["result"] = result
     cap["scenario"] = sc
+    # the detector's graded outputs as the run recorded them: (time_s, surface index,
+    # accepted value, grade)
+    cap["det_outputs"] = [(o["time_s"], SURFACES.index(o["surface"]), o["failure_est"],
+                           o["grade"]) for o in result.summary["detector_outputs"]]
     return cap
+
+
+def _sensor_period(sc) -> float:
+    sensors = sc.sensors
+    period = (sensors.get("sample_period_s") if isinstance(sensors, dict)
+              else sensors.sample_period_s)
+    return period or sc.dt_s
+
+
+def _rounded(outputs):
+    """Graded outputs with the grade as the run's summary records it (10 decimals)."""
+    return [(t, i, v, round(g, 10)) for t, i, v, g in outputs]
 
 
 def _replay(cap, samples):
@@ -247,10 +253,10 @@ def test_run_detects_and_captures_every_sample(captured_run) -> None:
     r = captured_run["result"]
     n = len(captured_run["samples"])
     assert n == round(r.sim_time_s / captured_run["sample_dt"]) + 1
-    (ev,) = r.events
+    (ev,) = r.summary["events"]
     assert ev["outcome"] == "detected", ev
-    assert r.extra["false_alarms"] == []
-    assert len(captured_run["inner"].det.outputs) >= 1
+    assert r.summary["false_alarms"] == []
+    assert len(captured_run["det_outputs"]) >= 1
 
 
 def test_replay_gives_identical_outputs(captured_run) -> None:
@@ -259,7 +265,7 @@ def test_replay_gives_identical_outputs(captured_run) -> None:
     assert replay.shape == live.shape
     for j, k in enumerate(OUT_KEYS):
         assert np.array_equal(replay[:, j], live[:, j], equal_nan=True), k
-    assert outputs == captured_run["inner"].det.outputs
+    assert _rounded(outputs) == captured_run["det_outputs"]
     assert len(outputs) >= 1
     # and the run's record holds the same numbers at its rows
     r = captured_run["result"]
@@ -268,7 +274,7 @@ def test_replay_gives_identical_outputs(captured_run) -> None:
     for j, k in enumerate(OUT_KEYS):
         for i, s in enumerate(SURFACES):
             assert np.array_equal(r[f"{s}_{k}"], live[idx, j, i], equal_nan=True), (s, k)
-    assert [(o["time_s"], o["surface"]) for o in r.extra["detector_outputs"]] == \
+    assert [(o["time_s"], o["surface"]) for o in r.summary["detector_outputs"]] == \
         [(t, SURFACES[i]) for t, i, _, _ in outputs]
 
 
@@ -281,8 +287,8 @@ def test_prefix_of_samples_gives_prefix_of_outputs(captured_run, fraction) -> No
     part, outputs = _replay(captured_run, samples[:n])
     assert np.array_equal(part, live[:n], equal_nan=True)
     dt = captured_run["sample_dt"]
-    full = captured_run["inner"].det.outputs
-    assert outputs == [o for o in full if o[0] < (n - 0.5) * dt]
+    full = captured_run["det_outputs"]
+    assert _rounded(outputs) == [o for o in full if o[0] < (n - 0.5) * dt]
     if fraction > 0.5:  # past the detection (damage at 3 s of 8 s): the prefix has it
         assert outputs
 

@@ -19,7 +19,6 @@ import numpy as np
 import pytest
 
 from ucav_jsb.api import simulate as run_scenario
-from ucav_jsb.api import detector_factory_for
 from ucav_jsb.config.scenario import load_scenario, scenario_from_dict
 from ucav_jsb.surfaces import SURFACES
 
@@ -30,7 +29,7 @@ FLOOR_S = 0.8  # two consecutive 0.4 s windows: no stable output can come earlie
 
 
 def _run(scenario):
-    r = run_scenario(scenario, detector_factory_for(scenario))
+    r = run_scenario(scenario)
     assert r.completed, r.error
     assert r.sim_time_s == pytest.approx(scenario.duration_s)
     return r
@@ -38,14 +37,14 @@ def _run(scenario):
 
 def _describe(r) -> str:
     ev = [(e["surface"], e["at_s"], e["failure_rate"], e["outcome"], e["detected_grade"],
-           e["detection_time_s"]) for e in r.events]
-    return f"events {ev}; false alarms {r.extra['false_alarms']}"
+           e["detection_time_s"]) for e in r.summary["events"]]
+    return f"events {ev}; false alarms {r.summary['false_alarms']}"
 
 
 def _check_grade_column(r) -> None:
     """The per-sample grade column steps to each detected grade at its output time."""
     t = r["time_s"]
-    for o in r.extra["detector_outputs"]:
+    for o in r.summary["detector_outputs"]:
         g = r[f"{o['surface']}_grade"]
         after = (t >= o["time_s"] + 0.01) & (t <= o["time_s"] + 0.2)
         assert np.all(np.abs(g[after] - o["grade"]) < 1e-9), o
@@ -63,17 +62,17 @@ def fig8():
 
 def test_fig7_constant_input(fig7, record_property) -> None:
     r = fig7
-    assert [(e["surface"], e["failure_rate"]) for e in r.events] == \
+    assert [(e["surface"], e["failure_rate"]) for e in r.summary["events"]] == \
         [("elevator_left", 0.2), ("elevator_left", 0.7)]
-    for e, grade in zip(r.events, (0.2, 0.7)):
+    for e, grade in zip(r.summary["events"], (0.2, 0.7)):
         assert e["outcome"] == "detected", _describe(r)
         assert e["detected_grade"] == pytest.approx(grade), _describe(r)
         assert FLOOR_S - 1e-9 <= e["detection_time_s"] <= PAPER_DETECTION_S, _describe(r)
         assert e["detected_failure_rate"] == pytest.approx(grade, abs=0.05)
         record_property(f"fig7_detection_s_{grade}", e["detection_time_s"])
-    assert r.extra["false_alarms"] == [], _describe(r)
+    assert r.summary["false_alarms"] == [], _describe(r)
     # exactly the two graded outputs, both on the damaged surface
-    assert [o["surface"] for o in r.extra["detector_outputs"]] == ["elevator_left"] * 2
+    assert [o["surface"] for o in r.summary["detector_outputs"]] == ["elevator_left"] * 2
     _check_grade_column(r)
     print("Fig. 7: " + _describe(r))
 
@@ -93,16 +92,16 @@ def test_fig7_estimate_tracks_the_truth(fig7) -> None:
 
 def test_fig8_sinusoidal_deflection(fig8, record_property) -> None:
     r = fig8
-    assert r.events, "the scenario has no damage events"
+    assert r.summary["events"], "the scenario has no damage events"
     # the input really is a large sinusoidal deflection (the paper: amplitude 10 deg)
     t = r["time_s"]
-    pos = r["elevator_left_pos_deg"][(t > 3.0) & (t < r.events[0]["at_s"])]
+    pos = r["elevator_left_pos_deg"][(t > 3.0) & (t < r.summary["events"][0]["at_s"])]
     assert (pos.max() - pos.min()) / 2 >= 8.0
-    for e in r.events:
+    for e in r.summary["events"]:
         assert e["outcome"] == "detected", _describe(r)
         assert FLOOR_S - 1e-9 <= e["detection_time_s"] <= PAPER_DETECTION_S, _describe(r)
         record_property(f"fig8_detection_s_{e['at_s']}", e["detection_time_s"])
-    assert r.extra["false_alarms"] == [], _describe(r)
+    assert r.summary["false_alarms"] == [], _describe(r)
     _check_grade_column(r)
     print("Fig. 8: " + _describe(r))
 
@@ -152,7 +151,7 @@ def _wrapped_delta_deg(psi_deg: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("name", sorted(MANOEUVRES))
 def test_healthy_manoeuvring_flight_no_false_alarm(name, record_property) -> None:
     r = _run(_manoeuvre_scenario(name))
-    assert r.events == []
+    assert r.summary["events"] == []
     # it really manoeuvred, and stayed in the envelope (the run completed)
     assert np.ptp(r["theta_deg"]) >= 6.0
     if "bank" in name:
@@ -162,8 +161,8 @@ def test_healthy_manoeuvring_flight_no_false_alarm(name, record_property) -> Non
         assert dpsi.max() >= 15.0 and dpsi.min() <= -15.0
     assert np.ptp(r["elevator_left_pos_deg"]) >= 3.0
     assert np.ptp(r["aileron_left_pos_deg"]) >= 5.0
-    outputs = r.extra["detector_outputs"]
-    fas = r.extra["false_alarms"]
+    outputs = r.summary["detector_outputs"]
+    fas = r.summary["false_alarms"]
     record_property("graded_outputs", len(outputs))
     # (after the first second: the detector's filters start from zero, a start-up transient)
     late = r["time_s"] >= 1.0
@@ -190,11 +189,11 @@ def test_short_windows_detect_the_paper_cases_in_under_0_6_s(name) -> None:
     d = sc.to_dict()
     d["detector"] = dict(FAST)
     r = _run(scenario_from_dict(d, base_dir=sc.base_dir))
-    assert r.events, _describe(r)
-    for e in r.events:
+    assert r.summary["events"], _describe(r)
+    for e in r.summary["events"]:
         assert e["outcome"] == "detected", _describe(r)
         assert 0.4 - 1e-9 <= e["detection_time_s"] <= 0.6, _describe(r)
-    assert r.extra["false_alarms"] == [], _describe(r)
+    assert r.summary["false_alarms"] == [], _describe(r)
 
 
 @pytest.mark.parametrize("name", sorted(MANOEUVRES))
@@ -204,8 +203,8 @@ def test_short_windows_no_false_alarm_when_manoeuvring(name) -> None:
     d["detector"] = dict(FAST)
     r = _run(scenario_from_dict(d, base_dir=REPO))
     assert r.completed
-    assert r.extra["false_alarms"] == [], [_false_alarm_context(r, fa)
-                                           for fa in r.extra["false_alarms"]]
+    assert r.summary["false_alarms"] == [], [_false_alarm_context(r, fa)
+                                           for fa in r.summary["false_alarms"]]
 
 
 def _rudder_case(detector: dict):
@@ -226,8 +225,8 @@ def test_lightly_loaded_rudder_needs_the_fourth_order_filter() -> None:
     gear), keeps the estimate from settling within 6 %: no output. Two sections in cascade
     make that noise roll off and the same case is graded right within a second."""
     default = _rudder_case({})
-    assert default.events[0]["outcome"] in ("missed", "unobservable"), _describe(default)
+    assert default.summary["events"][0]["outcome"] in ("missed", "unobservable"), _describe(default)
     fourth = _rudder_case({"filter_order": 4, "filter_hz": 7.0})
-    e = fourth.events[0]
+    e = fourth.summary["events"][0]
     assert e["outcome"] == "detected" and e["detection_time_s"] <= 1.0, _describe(fourth)
-    assert fourth.extra["false_alarms"] == []
+    assert fourth.summary["false_alarms"] == []

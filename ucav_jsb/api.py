@@ -1,90 +1,148 @@
-"""One scenario from file to output folder: the library function behind `ucav-jsb run`."""
+"""The library's face: the calls a notebook, a script or the CLI makes.
+
+    scenario = ucav_jsb.load_scenario("scenarios/paper_fig7_constant.yaml")
+    result = ucav_jsb.simulate(scenario)
+    result.events, result.timeseries, result.plot(), result.save("out/fig7")
+
+Data flows one way: scenario -> lockstep (``sim``) -> record -> scoring (``results``) ->
+files and figures. The detector is built here from the scenario's settings and the aircraft's
+design data, flown by the lockstep, and its graded outputs scored against the truth here —
+the detector package itself never sees the truth.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, is_dataclass
 from pathlib import Path
+from typing import Any
 
-from .config.scenario import Scenario
-from .results.files import atomic_write_text, prepare_dir, write_run
-from .sim.lockstep import RunFailure, RunResult, run_scenario
+import numpy as np
+import pandas as pd
+
+from ucav_jsb import __version__
+from ucav_jsb import progress as progress_mod
+from ucav_jsb.config.scenario import Scenario, load_scenario as _load_scenario_file
+from ucav_jsb.config.scenario import scenario_from_dict
+from ucav_jsb.config.sweep import Sweep, case_id, load_sweep as _load_sweep_file
+from ucav_jsb.config.sweep import sweep_from_dict
+from ucav_jsb.results.run import RunResult
+from ucav_jsb.surfaces import SURFACES
 
 
-@dataclass
-class RunOutcome:
-    result: RunResult | None
-    paths: dict[str, Path]
-    error: str | None
+def load_scenario(source: str | Path | Mapping[str, Any],
+                  base_dir: str | Path | None = None) -> Scenario:
+    """A validated scenario from a YAML file or a mapping (relative paths in a mapping resolve
+    against ``base_dir``, default the working folder). Raises ``ScenarioError`` whose
+    ``problems`` lists every problem as (key path, message)."""
+    if isinstance(source, Mapping):
+        return scenario_from_dict(source, base_dir=Path(base_dir or Path.cwd()))
+    return _load_scenario_file(source)
 
 
-class _RunDetector:
-    """Adapter between the lockstep's Sample objects and the detector."""
+def load_sweep(source: str | Path | Mapping[str, Any],
+               base_dir: str | Path | None = None) -> Sweep:
+    """A validated sweep (every case built and checked) from a YAML file or a mapping."""
+    if isinstance(source, Mapping):
+        return sweep_from_dict(source, Path(base_dir or Path.cwd()))
+    return _load_sweep_file(Path(source))
 
-    def __init__(self, det, config):
+
+class _FlownDetector:
+    """The detector as the lockstep drives it: one Sample in, this sample's outputs out."""
+
+    def __init__(self, det, settings):
         self.det = det
-        self.config = config
+        self.settings = settings
 
     def update(self, sample):
         return self.det.update(sample.current_a, sample.position_rad, sample.flight_state)
 
 
-def detector_factory_for(scenario: Scenario):
-    """The detector the scenario asks for (None for `detector: {method: none}`): a factory the
-    lockstep calls with (scenario, sensor_config, dt_s)."""
-    from .detector import DetectorConfig, FailureDetector, OnboardModel
+def _detector_settings(scenario: Scenario):
+    from ucav_jsb.detector import DetectorConfig
 
-    cfg = DetectorConfig.from_mapping(dict(scenario.detector))
-    if cfg.method == "none":
+    if isinstance(scenario.detector, DetectorConfig):
+        return scenario.detector
+    return DetectorConfig.from_mapping(dict(scenario.detector))
+
+
+def _detector_factory(scenario: Scenario) -> Callable | None:
+    """What the lockstep calls to build the scenario's detector (None for method none)."""
+    from ucav_jsb.detector import FailureDetector, OnboardModel
+
+    settings = _detector_settings(scenario)
+    if settings.method == "none":
         return None
 
     def factory(scenario, sensor_cfg, dt_s):
-        me = cfg.model_error
+        me = settings.model_error
         model = OnboardModel.from_aircraft(scenario.aircraft_dir, me.hinge_scale,
                                            me.motor_scale)
         period = sensor_cfg.sample_period_s or dt_s
-        return _RunDetector(FailureDetector(cfg, model, period), cfg)
+        return _FlownDetector(FailureDetector(settings, model, period), settings)
 
     return factory
 
 
-def _score(result: RunResult) -> RunResult:
-    from .results.scoring import score_run
-
-    det = getattr(result.detector, "inner", result.detector)
-    if isinstance(det, _RunDetector):
-        score_run(result, det.det.outputs, det.config)
-    return result
+def _as_dict(settings: Any) -> dict[str, Any]:
+    if hasattr(settings, "model_dump"):
+        return settings.model_dump(mode="json")
+    return asdict(settings) if is_dataclass(settings) else dict(settings)
 
 
-def simulate(scenario: Scenario, detector_factory=None, progress=None) -> RunResult:
-    factory = detector_factory if detector_factory is not None else detector_factory_for(scenario)
-    return _score(run_scenario(scenario, factory, progress=progress))
+def _provenance(scenario: Scenario) -> dict[str, Any]:
+    return {"scenario_hash": case_id(scenario.to_dict()), "seed": scenario.seed,
+            "ucav_jsb_version": __version__}
 
 
-def run_to_dir(scenario: Scenario, out_dir: Path, overwrite: bool = False,
-               progress: Callable[[float], None] | None = None, plots: bool = True
-               ) -> RunOutcome:
-    """Run and write timeseries.csv, summary.json and the plots. Returns what was written and
-    the failure, if any; setup failures still leave a summary.json saying so."""
-    import json
+def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: bool = True,
+             progress: progress_mod.ProgressArg = False,
+             on_sample: Callable[[Any, dict[str, np.ndarray] | None], None] | None = None
+             ) -> RunResult:
+    """Fly a scenario (a Scenario, a YAML path or a mapping) with its detector, and score the
+    detector against the truth.
 
-    out_dir = prepare_dir(out_dir, overwrite)
+    Never raises for a failure in flight or at trim: the result says ``completed=False``, its
+    ``error``, and keeps the time history up to the failure. Bad input raises
+    ``ScenarioError``. ``detector=False`` flies without one (as ``detector: {method: none}``).
+    ``progress``: True for a bar on stderr, or a callable(done_steps, total_steps).
+    ``on_sample(sample, detector_outputs)`` is called for every sensor sample (reused buffers:
+    copy what you keep), FMPy's step callback."""
+    from ucav_jsb.results.columns import column_names
+    from ucav_jsb.results.scoring import score_flight
+    from ucav_jsb.sim.lockstep import RunFailure, fly
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    name = sc.name or (sc.source_path.stem if sc.source_path else "scenario")
+    factory = _detector_factory(sc) if detector else None
+    callback, close = progress_mod.resolve(progress, f"flying {name}")
     try:
-        result = simulate(scenario, progress=progress)
+        flight = fly(sc, factory, progress=callback, on_sample=on_sample)
     except RunFailure as exc:
-        name = scenario.name or (scenario.source_path.stem if scenario.source_path else None)
+        cols = column_names(factory is not None)
+        empty = pd.DataFrame({c: pd.Series(dtype="float64") for c in cols}).set_index("time_s")
         summary = {"scenario": name, "completed": False, "error": str(exc),
                    "error_time_s": exc.time_s, "sim_time_s": 0.0, "wall_time_s": None,
-                   "realtime_factor": None, "trim": None, "events": [],
-                   "false_alarms": []}
-        p = out_dir / "summary.json"
-        atomic_write_text(p, json.dumps(summary, indent=2) + "\n")
-        return RunOutcome(None, {"summary": p}, str(exc))
-    paths = write_run(result, out_dir)
-    if plots and len(result.data):
-        from .viz.run_figures import write_run_plots
+                   "realtime_factor": None, "trim": None, "events": [], "false_alarms": [],
+                   **_provenance(sc)}
+        return RunResult(empty, summary)
+    finally:
+        close()
 
-        for p in write_run_plots(result, out_dir):
-            paths[p.stem] = p
-    return RunOutcome(result, paths, result.error)
+    frame = pd.DataFrame(flight.data, columns=flight.columns).set_index("time_s")
+    wall = flight.wall_time_s
+    summary: dict[str, Any] = {
+        "scenario": flight.scenario_name, "completed": flight.completed, "error": flight.error,
+        "error_time_s": flight.error_time_s, "sim_time_s": flight.sim_time_s,
+        "wall_time_s": wall,
+        "realtime_factor": flight.sim_time_s / wall if wall > 0 else float("inf"),
+        "trim": flight.trim, "events": flight.events}
+    if isinstance(flight.detector, _FlownDetector):
+        t = frame.index.to_numpy()
+        observable = {s: frame[f"{s}_observable"].to_numpy() for s in SURFACES}
+        summary.update(score_flight(flight.events, flight.detector.det.outputs,
+                                    flight.detector.settings.grade_step, t, observable))
+        summary["detector"] = _as_dict(flight.detector.settings)
+    summary.update(_provenance(sc))
+    return RunResult(frame, summary)

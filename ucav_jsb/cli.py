@@ -74,53 +74,51 @@ EXIT_RUN_FAILED = 1
 @main.command()
 @click.argument("file", metavar="FILE", type=click.Path(path_type=Path))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(path_type=Path),
-              help="Folder for timeseries.csv, summary.json and the plots.")
+              help="Folder for timeseries.csv (or .parquet), summary.json and the plots.")
 @click.option("--overwrite", is_flag=True, help="Replace the contents of a non-empty folder.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG figures.")
-def run(file: Path, out_dir: Path, overwrite: bool, no_plots: bool) -> None:
+@click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default=None,
+              help="Time-history file format (default: the scenario's output.format, csv).")
+def run(file: Path, out_dir: Path, overwrite: bool, no_plots: bool, fmt: str | None) -> None:
     """Fly the scenario FILE and write its outputs into a folder."""
-    from ucav_jsb.api import run_to_dir
-    from ucav_jsb.config.scenario import ScenarioError, load_scenario
-    from ucav_jsb.results.files import OutputError
+    from ucav_jsb.api import load_scenario, simulate
+    from ucav_jsb.config.problems import ScenarioError
+    from ucav_jsb.results.files import OutputError, prepare_dir
 
     try:
         scenario = load_scenario(file)
     except ScenarioError as exc:
         _fail(file, exc.problems)
-    try:
-        if sys.stderr.isatty():
-            with click.progressbar(length=1000, label=f"flying {file}", file=sys.stderr) as bar:
-                done = [0]
-
-                def progress(frac: float) -> None:
-                    n = int(frac * 1000)
-                    bar.update(n - done[0])
-                    done[0] = n
-
-                outcome = run_to_dir(scenario, out_dir, overwrite, progress, not no_plots)
-        else:
-            outcome = run_to_dir(scenario, out_dir, overwrite, None, not no_plots)
+    try:  # refuse a bad folder before flying, not after
+        prepare_dir(out_dir, overwrite)
     except OutputError as exc:
         click.echo(f"{out_dir}: {exc}", err=True)
         raise SystemExit(EXIT_BAD_INPUT) from None
-    for path in outcome.paths.values():
+    res = simulate(scenario, progress=sys.stderr.isatty())
+    fmt = fmt or getattr(scenario.output, "format", "csv")
+    paths = res.save(out_dir, overwrite=True, format=fmt, plots=not no_plots)
+    for path in paths.values():
         click.echo(f"wrote {path}")
-    res = outcome.result
-    if res is not None:
+    if len(res.timeseries):
         click.echo(f"{res.scenario_name}: {res.sim_time_s:.1f} s simulated in "
                    f"{res.wall_time_s:.1f} s (x{res.realtime_factor:.0f} real time)")
-        for ev in res.events:
-            extra = ""
-            if "outcome" in ev:
-                dt = ev.get("detection_time_s")
-                extra = (f" -> {ev['outcome']}, grade {ev.get('detected_grade')}"
-                         + (f" in {dt:.2f} s" if dt is not None else ""))
-            click.echo(f"  {ev['at_s']:.2f} s {ev['surface']} failure {ev['failure_rate']:.2f}"
-                       f"{extra}")
-    if outcome.error:
-        where = ("the record up to then is in " if res is not None
+    for ev in res.summary.get("events") or []:
+        extra = ""
+        if "outcome" in ev:
+            dt = ev.get("detection_time_s")
+            extra = (f" -> {ev['outcome']}, grade {ev.get('detected_grade')}"
+                     + (f" in {dt:.2f} s" if dt is not None else ""))
+        click.echo(f"  {ev['at_s']:.2f} s {ev['surface']} failure {ev['failure_rate']:.2f}"
+                   f"{extra}")
+    fas = res.summary.get("false_alarms")
+    if fas is not None:
+        click.echo(f"  {len(fas)} false alarm{'s' if len(fas) != 1 else ''}"
+                   + "".join(f"; {fa['surface']} grade {fa['grade']} at {fa['time_s']:.2f} s"
+                             for fa in fas[:5]) + ("; ..." if len(fas) > 5 else ""))
+    if not res.completed:
+        where = ("the record up to then is in " if len(res.timeseries)
                  else "no time history; the summary is in ")
-        click.echo(f"{file}: run failed: {outcome.error} ({where}{out_dir})", err=True)
+        click.echo(f"{file}: run failed: {res.error} ({where}{out_dir})", err=True)
         raise SystemExit(EXIT_RUN_FAILED)
 
 

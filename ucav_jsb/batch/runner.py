@@ -31,7 +31,7 @@ def run_case(case: dict[str, Any]) -> dict[str, Any]:
 
         sc = scenario_from_dict(case["scenario"], base_dir=Path(case["base_dir"]))
         res = simulate(sc)
-        summary = res.summary()
+        summary = dict(res.summary)
         summary.pop("wall_time_s", None)
         summary.pop("realtime_factor", None)
         rec.update(status="ok" if res.completed else "failed", error=res.error,

@@ -46,7 +46,7 @@ from .isa import isa_density
 from .model import OnboardModel
 
 N_OUT = 4  # current_model_a, failure_est, grade, observable
-MAX_OUTPUTS = 4096
+INITIAL_OUTPUT_ROWS = 256  # graded-output log; doubled whenever a sample could overflow it
 
 # State row indices (per surface column)
 _FI1, _FI2, _FH1, _FH2, _FD1, _FD2, _SXY, _SXX, _SW = range(9)
@@ -221,7 +221,7 @@ def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs,
                                 ng = 0.0
                             elif ng > 1.0:
                                 ng = 1.0
-                            if ng != g and n_events < events.shape[0]:
+                            if ng != g:  # room guaranteed by FailureDetector.update
                                 st[_GRADE, i] = ng
                                 events[n_events, 0] = sample_index * sdt
                                 events[n_events, 1] = i
@@ -261,7 +261,7 @@ class FailureDetector:
         self._st[_BMAX] = -np.inf
         self._ring = np.zeros((4, 2 * nw, n_surfaces))
         self._out = np.zeros((N_OUT, n_surfaces))
-        self._events = np.zeros((MAX_OUTPUTS, 4))
+        self._events = np.zeros((INITIAL_OUTPUT_ROWS, 4))
         self._n_events = 0
         self._k = 0
         filt = _filter_coefficients(config.filter_hz, self.sample_dt_s)
@@ -282,6 +282,9 @@ class FailureDetector:
         """Consume one sample (SI). Returns views of this sample's outputs per surface
         (reused buffers: copy to keep)."""
         m = self.model
+        if self._n_events + self._out.shape[1] > self._events.shape[0]:
+            # one sample adds at most one output per surface: grow, never drop one
+            self._events = np.concatenate([self._events, np.zeros_like(self._events)])
         self._n_events = _detector_step(
             self._st, self._ring, self._out, self._events, self._n_events, self._k,
             current_a, position_rad, flight_state, m.delta_deg, m.flow_deg, m.ch, self._meta,

@@ -1,7 +1,9 @@
-"""Writing a run's files: timeseries.csv and summary.json, atomically.
+"""A run's and a sweep's files: atomic writes, the one JSON-safe conversion, the time history
+as CSV (pandas) or Parquet (pyarrow), and reading them back.
 
 Each file is written to a temporary name in the same folder and renamed into place, so a run
-killed mid-write never leaves a half file under the final name.
+killed mid-write never leaves a half file under the final name. CSV floats are written in
+their shortest exact form (``repr``), so reading a CSV back gives the very same numbers.
 """
 
 from __future__ import annotations
@@ -10,17 +12,17 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
-
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-if TYPE_CHECKING:  # the sweep's parent and Dask tasks import this module without the physics
-    from ucav_jsb.sim.lockstep import RunResult
+if TYPE_CHECKING:  # the sweep's parent and Dask tasks import this module without pandas work
+    import pandas as pd
 
-CSV_FLOAT_FORMAT = "%.7g"
+TIMESERIES_FORMATS = ("csv", "parquet")
+PARQUET_METADATA_KEY = b"ucav_jsb"
 # mkstemp creates its file 0600; the renamed file should get the permissions open() would give.
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)
@@ -30,7 +32,7 @@ class OutputError(Exception):
     pass
 
 
-RUN_OUTPUTS = ("timeseries.csv", "summary.json", "*.png")
+RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "summary.json", "*.png")
 SWEEP_OUTPUTS = ("cases", "cases_stale", "report", "summary.csv", "sweep.json")
 
 
@@ -57,12 +59,14 @@ def prepare_dir(out_dir: Path, overwrite: bool, ours: tuple[str, ...] = RUN_OUTP
     return out_dir
 
 
-def atomic_write_text(path: Path, text: str) -> None:
+def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+    """Call ``write(tmp_path)`` for a temporary file beside ``path``, then rename it into place
+    (removing the temporary file if anything fails)."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
+        write(Path(tmp))
         os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, path)
     except BaseException:
@@ -70,15 +74,12 @@ def atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
-def csv_text(columns: list[str], data: np.ndarray) -> str:
-    """CSV with a header; NaN as empty; fixed float format so equal runs give equal bytes."""
-    import io
+def atomic_write_text(path: Path, text: str) -> None:
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="") as fh:
+            fh.write(text)
 
-    buf = io.StringIO()
-    buf.write(",".join(columns) + "\n")
-    if len(data):
-        np.savetxt(buf, data, delimiter=",", fmt=CSV_FLOAT_FORMAT)
-    return buf.getvalue().replace("nan", "")
+    atomic_write(path, write)
 
 
 def _jsonable(x: Any) -> Any:
@@ -96,13 +97,47 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def write_run(result: "RunResult", out_dir: Path, wall_time_extra: dict | None = None
-              ) -> dict[str, Path]:
-    out_dir = Path(out_dir)
-    paths = {"timeseries": out_dir / "timeseries.csv", "summary": out_dir / "summary.json"}
-    atomic_write_text(paths["timeseries"], csv_text(result.columns, result.data))
-    summary = result.summary()
-    if wall_time_extra:
-        summary.update(wall_time_extra)
-    atomic_write_text(paths["summary"], json.dumps(_jsonable(summary), indent=2) + "\n")
-    return paths
+def write_json(path: Path, data: Any) -> None:
+    atomic_write_text(path, json.dumps(_jsonable(data), indent=2) + "\n")
+
+
+def write_timeseries(frame: pd.DataFrame, path: Path, metadata: Mapping[str, Any] | None = None
+                     ) -> None:
+    """The time history (indexed by ``time_s``) as CSV or Parquet, by the path's suffix. NaN is
+    an empty CSV cell. Parquet carries ``metadata`` (JSON) in its schema under b"ucav_jsb"."""
+    path = Path(path)
+    if path.suffix == ".csv":
+        atomic_write(path, lambda tmp: frame.to_csv(tmp, na_rep="", lineterminator="\n"))
+    elif path.suffix == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pandas(frame, preserve_index=True)
+        meta = dict(table.schema.metadata or {})
+        meta[PARQUET_METADATA_KEY] = json.dumps(_jsonable(dict(metadata or {}))).encode()
+        table = table.replace_schema_metadata(meta)
+        atomic_write(path, lambda tmp: pq.write_table(table, tmp))
+    else:
+        raise ValueError(f"unknown time-history format {path.suffix!r} "
+                         f"(one of: {', '.join(TIMESERIES_FORMATS)})")
+
+
+def read_timeseries(path: Path) -> pd.DataFrame:
+    """A time history written by ``write_timeseries``: float64 columns indexed by time_s."""
+    import pandas as pd
+
+    path = Path(path)
+    if path.suffix == ".csv":
+        frame = pd.read_csv(path, index_col="time_s", float_precision="round_trip")
+        return frame.astype("float64")
+    if path.suffix == ".parquet":
+        return pd.read_parquet(path)
+    raise ValueError(f"unknown time-history format {path.suffix!r}")
+
+
+def parquet_metadata(path: Path) -> dict[str, Any]:
+    """The ucav_jsb metadata of a Parquet time history (scenario hash, seed, version)."""
+    import pyarrow.parquet as pq
+
+    meta = pq.read_schema(path).metadata or {}
+    return json.loads(meta.get(PARQUET_METADATA_KEY, b"{}"))

@@ -14,7 +14,6 @@ Rules (documented in the README):
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -83,22 +82,18 @@ def score_events(events: list[dict[str, Any]], outputs: list[tuple[float, int, f
     return scored, false_alarms
 
 
-def score_run(result, outputs, config) -> None:
-    """Fill result.events with outcomes and result.extra with false alarms and outputs."""
-    obs = {}
-    if len(result.data):
-        t = result["time_s"]
-        for s in SURFACES:
-            col = f"{s}_observable"
-            if col in result.columns:
-                obs[s] = (t, result[col])
+def score_flight(events: list[dict[str, Any]], outputs: list[tuple[float, int, float, float]],
+                 grade_step: float, time_s: np.ndarray,
+                 observable: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Score a flown record: ``events`` as applied, the detector's graded ``outputs``
+    (time_s, surface index, accepted value, grade), the record's ``time_s`` and its
+    ``<s>_observable`` columns by surface. Returns the summary's ``events`` (with outcomes),
+    ``false_alarms`` and ``detector_outputs``."""
+    obs = {s: (time_s, ob) for s, ob in observable.items()}
     # outputs after the end of the record (a failed run) are dropped with it
-    end = result.data[-1, 0] if len(result.data) else 0.0
+    end = float(time_s[-1]) if len(time_s) else 0.0
     outputs = [o for o in outputs if o[0] <= end + 1e-9]
-    result.events, fa = score_events(result.events, outputs, config.grade_step, obs)
-    result.extra["false_alarms"] = fa
-    result.extra["detector_outputs"] = [
-        {"time_s": t, "surface": SURFACES[i], "failure_est": v, "grade": round(g, 10)}
-        for t, i, v, g in outputs]
-    result.extra["detector"] = {k: (asdict(v) if hasattr(v, "__dataclass_fields__") else v)
-                                for k, v in asdict(config).items()}
+    scored, false_alarms = score_events(events, outputs, grade_step, obs)
+    return {"events": scored, "false_alarms": false_alarms,
+            "detector_outputs": [{"time_s": t, "surface": SURFACES[i], "failure_est": v,
+                                  "grade": round(g, 10)} for t, i, v, g in outputs]}

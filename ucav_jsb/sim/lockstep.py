@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,12 +27,15 @@ import numpy as np
 import yaml
 from numba import njit
 
-from .actuator import ActuatorBank, load_actuator_params
-from .airframe import Airframe, AirframeError, FLIGHT_STATE
 from ucav_jsb.config.scenario import Scenario
-from .sensors import SensorConfig, SensorSuite
+from ucav_jsb.results.columns import (DETECTOR_SIGNALS, column_names, raw_index_and_scale,
+                                      raw_width)
 from ucav_jsb.surfaces import SURFACES
 from ucav_jsb.units import DEG, RAD_TO_DEG
+
+from .actuator import ActuatorBank, load_actuator_params
+from .airframe import Airframe, AirframeError
+from .sensors import Sample, SensorConfig, SensorSuite
 
 # Envelope the run must stay in; outside it the result is not physics we trust.
 ENVELOPE = {"altitude_m": (0.0, 20000.0), "airspeed_mps": (40.0, 400.0),
@@ -47,66 +50,24 @@ class RunFailure(Exception):
         self.time_s = time_s
 
 
-def columns(with_detector: bool = False) -> list[str]:
-    cols = ["time_s"]
-    for s in SURFACES:
-        cols += [f"{s}_cmd_deg", f"{s}_pos_deg", f"{s}_pos_meas_deg", f"{s}_current_a",
-                 f"{s}_current_true_a", f"{s}_hinge_nm", f"{s}_failure_true"]
-        if with_detector:
-            cols += [f"{s}_current_model_a", f"{s}_failure_est", f"{s}_grade",
-                     f"{s}_observable"]
-    cols += ["altitude_m", "airspeed_mps", "alpha_deg", "beta_deg", "phi_deg", "theta_deg",
-             "psi_deg", "p_dps", "q_dps", "r_dps"]
-    cols += ["pitch_cmd_deg", "roll_cmd_deg", "heading_cmd_deg", "airspeed_cmd_mps"]
-    return cols
-
-
 @dataclass
-class RunResult:
-    """A run's time history (labelled columns, SI with units in the names) and summary."""
+class Flight:
+    """What the lockstep flew: the raw time history in the documented columns (see
+    ``ucav_jsb.results.columns``), how it ended, the damage it applied, the trim point, and
+    the detector object that flew along (None without one). Scoring and files come after,
+    in the run layer (``ucav_jsb.api``)."""
 
     scenario_name: str
     columns: list[str]
-    data: np.ndarray  # shape (rows, len(columns))
+    data: np.ndarray  # shape (rows, len(columns)), units as the column names say
     completed: bool
     error: str | None
     error_time_s: float | None
     sim_time_s: float
     wall_time_s: float
-    events: list[dict[str, Any]]
+    events: list[dict[str, Any]]  # damage applied: surface, at_s, failure_rate
     trim: dict[str, float]
-    extra: dict[str, Any] = field(default_factory=dict)
-    detector: Any = None  # the detector object that flew, for the run layer's scoring
-
-    def column(self, name: str) -> np.ndarray:
-        return self.data[:, self.columns.index(name)]
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.column(name)
-
-    def to_pandas(self):
-        import pandas as pd
-
-        return pd.DataFrame(self.data, columns=self.columns)
-
-    @property
-    def realtime_factor(self) -> float:
-        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
-
-    def summary(self) -> dict[str, Any]:
-        out = {
-            "scenario": self.scenario_name,
-            "completed": self.completed,
-            "error": self.error,
-            "error_time_s": self.error_time_s,
-            "sim_time_s": self.sim_time_s,
-            "wall_time_s": self.wall_time_s,
-            "realtime_factor": self.realtime_factor,
-            "trim": self.trim,
-            "events": self.events,
-        }
-        out.update(self.extra)
-        return out
+    detector: Any = None
 
 
 def load_actuators_for(aircraft_dir: Path) -> list:
@@ -130,10 +91,17 @@ def _setpoint_arrays(scenario: Scenario, trim_theta_deg: float, t: np.ndarray
     return out
 
 
-def run_scenario(scenario: Scenario, detector_factory: Callable | None = None,
-                 progress: Callable[[float], None] | None = None) -> RunResult:
+def fly(scenario: Scenario, detector_factory: Callable | None = None,
+        progress: Callable[[int, int], None] | None = None,
+        on_sample: Callable[[Sample, dict[str, np.ndarray] | None], None] | None = None
+        ) -> Flight:
     """Fly a scenario. Never raises for in-flight failures: the result says completed=False
-    and keeps the history up to the failure. Setup failures (trim) raise RunFailure."""
+    and keeps the history up to the failure. Setup failures (trim) raise RunFailure.
+
+    ``detector_factory(scenario, sensor_config, dt_s)`` builds the object whose
+    ``update(sample)`` consumes each sensor sample; ``on_sample(sample, detector_outputs)`` is
+    called after it with the same (reused) sample, for a caller that watches the flight.
+    ``progress(done_steps, total_steps)`` is called about 200 times."""
     wall0 = time.perf_counter()
     dt = scenario.dt_s
     n_steps = scenario.n_steps
@@ -172,17 +140,15 @@ def run_scenario(scenario: Scenario, detector_factory: Callable | None = None,
     failure_true = np.zeros(len(SURFACES))
     events: list[dict[str, Any]] = []
 
-    cols = columns(with_detector=detector is not None)
+    with_det = detector is not None
+    cols = column_names(with_det)
     n_rows = n_steps // stride + 1
     n_s = len(SURFACES)
-    # Raw record, one row per output sample, in a block layout the recording kernel fills
-    # with plain copies (SI, radians); reordered and converted to the documented columns
-    # once at the end.
-    raw_blocks = ["cmd_deg", "pos_deg", "pos_meas_deg", "current_a", "current_true_a",
-                  "hinge_nm", "failure_true"]
-    det_blocks = ["current_model_a", "failure_est", "grade", "observable"]
-    raw = np.full((n_rows, _raw_width(detector is not None)), np.nan)
-    det_buf = np.full((len(det_blocks), n_s), np.nan)
+    # Raw record, one row per output sample, in the block layout of results.columns that the
+    # recording kernel fills with plain copies (SI, radians); reordered and converted to the
+    # documented columns once at the end.
+    raw = np.full((n_rows, raw_width(with_det)), np.nan)
+    det_buf = np.full((len(DETECTOR_SIGNALS), n_s), np.nan)
     sp_buf = np.zeros(4)
     row = 0
 
@@ -221,6 +187,8 @@ def run_scenario(scenario: Scenario, detector_factory: Callable | None = None,
                 sample_pos = sample.position_rad
             det_out = detector.update(sample) if (detector is not None and sample is not None) \
                 else None
+            if on_sample is not None and sample is not None:
+                on_sample(sample, det_out)
             if k % stride == 0:
                 sp_buf[0] = pitch_sp[k]
                 sp_buf[1] = roll_sp[k]
@@ -259,27 +227,21 @@ def run_scenario(scenario: Scenario, detector_factory: Callable | None = None,
             # 3. JSBSim
             run()
             if progress is not None and k % progress_every == 0:
-                progress(k / n_steps)
+                progress(k, n_steps)
     except RunFailure as exc:
         error, error_time = str(exc), exc.time_s
     except Exception as exc:  # keep the history whatever went wrong in flight
         error, error_time = f"{type(exc).__name__}: {exc}", k * dt
     if progress is not None:
-        progress(1.0)
-    rec = _to_columns(raw[:row], cols, raw_blocks, det_blocks if detector is not None else [])
+        progress(n_steps, n_steps)
+    idx, scale = raw_index_and_scale(with_det)
+    rec = raw[:row][:, idx] * np.array(scale)
     wall = time.perf_counter() - wall0
     trim_d = {f.name: getattr(trim, f.name) for f in trim.__dataclass_fields__.values()}
-    result = RunResult(
+    return Flight(
         scenario_name=name, columns=cols, data=rec, completed=error is None, error=error,
         error_time_s=error_time, sim_time_s=(k * dt if error is None else (error_time or 0.0)),
-        wall_time_s=wall, events=events, trim=trim_d)
-    result.detector = detector
-    return result
-
-
-def _raw_width(with_detector: bool) -> int:
-    n_s = len(SURFACES)
-    return 1 + 7 * n_s + len(FLIGHT_STATE) + 4 + (4 * n_s if with_detector else 0)
+        wall_time_s=wall, events=events, trim=trim_d, detector=detector)
 
 
 @njit(cache=True, nogil=True)
@@ -308,35 +270,6 @@ def _record(r, t, cmd, pos, pos_meas, cur_meas, cur_true, hinge, fail, fs, sp, d
                 r[o + i * n + j] = det[i, j]
 
 
-def _to_columns(raw: np.ndarray, cols: list[str], blocks: list[str], det_blocks: list[str]
-                ) -> np.ndarray:
-    """Raw block layout (SI, rad) -> the documented columns (degrees where named so)."""
-    n_s = len(SURFACES)
-    src: dict[str, tuple[int, float]] = {"time_s": (0, 1.0)}
-    o = 1
-    for b in blocks:
-        for j, s in enumerate(SURFACES):
-            src[f"{s}_{b}"] = (o + j, RAD_TO_DEG if b.endswith("_deg") else 1.0)
-        o += n_s
-    for j, f in enumerate(FLIGHT_STATE):
-        name = {"altitude_m": "altitude_m", "airspeed_mps": "airspeed_mps"}.get(f)
-        if name is None:
-            name = f.replace("_rad_s", "_dps").replace("_rad", "_deg")
-        src[name] = (o + j, 1.0 if j < 2 else RAD_TO_DEG)
-    o += len(FLIGHT_STATE)
-    for j, name in enumerate(("pitch_cmd_deg", "roll_cmd_deg", "heading_cmd_deg",
-                              "airspeed_cmd_mps")):
-        src[name] = (o + j, RAD_TO_DEG if j < 3 else 1.0)
-    o += 4
-    for b in det_blocks:
-        for j, s in enumerate(SURFACES):
-            src[f"{s}_{b}"] = (o + j, 1.0)
-        o += n_s
-    idx = np.array([src[c][0] for c in cols])
-    scale = np.array([src[c][1] for c in cols])
-    return raw[:, idx] * scale
-
-
 def _check_envelope(fs: list[float], t: float) -> None:
     h, v, a, b = fs[0], fs[1], fs[2] * RAD_TO_DEG, fs[3] * RAD_TO_DEG
     for key, val in (("altitude_m", h), ("airspeed_mps", v), ("alpha_deg", a),
@@ -347,4 +280,4 @@ def _check_envelope(fs: list[float], t: float) -> None:
                              f"(allowed {lo} .. {hi})", t)
 
 
-__all__ = ["run_scenario", "RunResult", "RunFailure", "columns", "FLIGHT_STATE"]
+__all__ = ["fly", "Flight", "RunFailure", "ENVELOPE"]

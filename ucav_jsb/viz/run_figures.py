@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ucav_jsb.sim.lockstep import RunResult
+from ucav_jsb.results.run import RunResult
 from ucav_jsb.surfaces import SURFACES
 
 
@@ -43,7 +43,7 @@ def _robust_ylim(ax, *series: np.ndarray, skip_s: float = 1.0, t: np.ndarray | N
 
 
 def _mark_events(ax, result: RunResult, surface: str | None = None) -> None:
-    for ev in result.events:
+    for ev in result.summary.get("events") or []:
         if surface is None or ev["surface"] == surface:
             ax.axvline(ev["at_s"], color="0.4", ls=":", lw=1)
 
@@ -81,7 +81,7 @@ def surface_figure(result: RunResult, surface: str) -> Figure:
                    label="remaining level (graded)")
         ax[3].step(t, 1.0 - result[f"{surface}_failure_true"], where="post", color="k",
                    ls="--", lw=0.8, label="true remaining")
-        for ev in result.events:
+        for ev in result.summary.get("events") or []:
             if ev["surface"] == surface and ev.get("detection_time_s") is not None:
                 td = ev["at_s"] + ev["detection_time_s"]
                 ax[3].axvline(td, color="tab:green", lw=1)
@@ -125,15 +125,21 @@ def attitude_figure(result: RunResult) -> Figure:
     return fig
 
 
+def damaged_surfaces(result: RunResult) -> list[str]:
+    """The surfaces with a damage event, in SURFACES order."""
+    return sorted({ev["surface"] for ev in result.summary.get("events") or []},
+                  key=SURFACES.index)
+
+
 def write_run_plots(result: RunResult, out_dir: Path) -> list[Path]:
+    """attitude.png and surface_<s>.png for each damaged surface."""
     out_dir = Path(out_dir)
     paths = []
     fig = attitude_figure(result)
     p = out_dir / "attitude.png"
     fig.savefig(p, dpi=110)
     paths.append(p)
-    damaged = sorted({ev["surface"] for ev in result.events}, key=SURFACES.index)
-    for s in damaged:
+    for s in damaged_surfaces(result):
         fig = surface_figure(result, s)
         p = out_dir / f"surface_{s}.png"
         fig.savefig(p, dpi=110)
