@@ -28,21 +28,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench_lockstep import bare_loop_s, lockstep_loop_s, scenario  # noqa: E402
 
 from ucav_jsb.aircraft import aircraft_root  # noqa: E402
-from ucav_jsb.sim.lockstep import run_scenario  # noqa: E402
+from ucav_jsb.api import simulate  # noqa: E402
 from ucav_jsb.detector import DetectorConfig, FailureDetector, OnboardModel  # noqa: E402
 
 
 def captured_samples(n: int):
-    """Samples of a real flight, captured by a pass-through detector factory."""
+    """Samples of a real flight, captured by simulate's per-sample callback."""
     got = []
 
-    class Capture:
-        def update(self, s):
-            if len(got) < n:
-                got.append(s.copy())
-            return None
+    def capture(s, _outputs):
+        if len(got) < n:
+            got.append(s.copy())
 
-    run_scenario(scenario(n * 0.001 + 0.01, 0.001, False), lambda *a: Capture())
+    simulate(scenario(n * 0.001 + 0.01, 0.001, False), detector=False, on_sample=capture)
     return got
 
 

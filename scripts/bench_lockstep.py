@@ -3,7 +3,7 @@
 
 Both fly the same trimmed ucav at the same dt in this process: "bare" runs fdm.run() with the
 surfaces held at their trimmed positions (Python writes nothing); "lockstep" is
-`ucav_jsb.cosim.run_scenario` on the same flight with the recorder at its default rate.
+`ucav_jsb.simulate` on the same flight with the recorder at its default rate.
 Setup (model check, trim, compilation) is excluded from both: each is timed over its stepping
 loop only, by running the same scenario at two durations and differencing (the long run minus
 the short run removes every fixed cost). Ratios come from one run, interleaved, best of N.
@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ucav_jsb.aircraft import aircraft_root  # noqa: E402
 from ucav_jsb.sim.airframe import Airframe  # noqa: E402
-from ucav_jsb.sim.lockstep import run_scenario  # noqa: E402
+from ucav_jsb.api import simulate  # noqa: E402
 from ucav_jsb.config.scenario import scenario_from_dict  # noqa: E402
 
 
@@ -48,20 +48,12 @@ def bare_loop_s(n_steps: int, dt_s: float) -> float:
 
 def lockstep_loop_s(duration_s: float, dt_s: float, detector: bool) -> float:
     # Difference of two durations cancels the fixed setup cost (trim, model check, compile).
-    short = run_scenario(scenario(1.0, dt_s, detector), _det(detector))
-    long = run_scenario(scenario(1.0 + duration_s, dt_s, detector), _det(detector))
+    short = simulate(scenario(1.0, dt_s, detector), detector=detector)
+    long = simulate(scenario(1.0 + duration_s, dt_s, detector), detector=detector)
     for r in (short, long):
         if not r.completed:
             raise SystemExit(f"benchmark run failed: {r.error}")
     return long.wall_time_s - short.wall_time_s
-
-
-def _det(on: bool):
-    if not on:
-        return None
-    from ucav_jsb.api import detector_factory_for
-
-    return detector_factory_for(scenario(2.0, 0.001, True))
 
 
 def main(argv=None) -> int:
@@ -71,7 +63,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
     n = round(args.duration / args.dt)
-    run_scenario(scenario(0.5, args.dt, False))  # warm caches (numba, model check)
+    simulate(scenario(0.5, args.dt, False), detector=False)  # warm caches (numba, model check)
     bare, lock = [], []
     for _ in range(args.repeats):
         bare.append(bare_loop_s(n, args.dt))

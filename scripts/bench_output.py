@@ -4,11 +4,11 @@
 Flies one scenario (default 300 s, the paper's Fig. 7 set-up with the detector on, as
 `ucav-jsb run` flies it), then times, separately and in this process:
 
-- the run itself (`run_scenario`, setup and trim included -- what the user waits for);
+- the run itself (`ucav_jsb.simulate`, setup and trim included -- what the user waits for);
 - writing timeseries.csv at the scenario's output rate (default 200 Hz) + summary.json
-  (`output.write_run`), with its two parts (CSV formatting, file writes) shown apart;
-- the plots (`plots.write_run_plots`: attitude.png and one surface_<s>.png per damaged
-  surface).
+  (`RunResult.save`), and the same as Parquet for comparison;
+- the plots (`viz.run_figures.write_run_plots`: attitude.png and one surface_<s>.png per
+  damaged surface).
 
 Shares are of the whole `run` command's wall time, run + outputs + plots:
     output_share = t_outputs / (t_run + t_outputs + t_plots),  plot_share likewise.
@@ -27,11 +27,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ucav_jsb.sim.lockstep import run_scenario
-from ucav_jsb.results.files import csv_text, write_run
-from ucav_jsb.viz.run_figures import write_run_plots
-from ucav_jsb.api import detector_factory_for
-from ucav_jsb.config.scenario import scenario_from_dict
+from ucav_jsb.api import simulate  # noqa: E402
+from ucav_jsb.config.scenario import scenario_from_dict  # noqa: E402
+from ucav_jsb.viz.run_figures import write_run_plots  # noqa: E402
 
 
 def scenario(duration_s: float, rate_hz: float | None):
@@ -66,25 +64,27 @@ def main() -> None:
 
     sc = scenario(args.duration, args.rate)
     t0 = time.perf_counter()
-    result = run_scenario(sc, detector_factory_for(sc))
+    result = simulate(sc)
     t_run = time.perf_counter() - t0
     if not result.completed:
         raise SystemExit(f"benchmark run failed: {result.error}")
-    rows, cols = result.data.shape
+    rows, cols = len(result.timeseries), len(result.columns)
 
-    t_out = best_of(args.repeat, lambda d: write_run(result, d))
-    t_fmt = float("inf")
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        text = csv_text(result.columns, result.data)
-        t_fmt = min(t_fmt, time.perf_counter() - t0)
+    def save(d: Path, fmt: str) -> None:
+        result.save(d / "run", format=fmt, plots=False)
+
+    t_out = best_of(args.repeat, lambda d: save(d, "csv"))
+    t_parquet = best_of(args.repeat, lambda d: save(d, "parquet"))
     t_plots = best_of(args.repeat, lambda d: write_run_plots(result, d))
+    with tempfile.TemporaryDirectory() as tmp:
+        save(Path(tmp), "csv")
+        csv_mb = (Path(tmp) / "run" / "timeseries.csv").stat().st_size / 1e6
 
     total = t_run + t_out + t_plots
     print(f"run: {args.duration:.0f} s simulated, {rows} rows x {cols} columns at "
-          f"{sc.output_rate_hz:.0f} Hz, CSV {len(text) / 1e6:.1f} MB")
-    print(f"  run_scenario       {t_run:8.2f} s   (x{args.duration / t_run:.0f} real time)")
-    print(f"  csv + summary.json {t_out:8.2f} s   (of it CSV formatting {t_fmt:.2f} s)")
+          f"{sc.output_rate_hz:.0f} Hz, CSV {csv_mb:.1f} MB")
+    print(f"  simulate           {t_run:8.2f} s   (x{args.duration / t_run:.0f} real time)")
+    print(f"  csv + summary.json {t_out:8.2f} s   (parquet + summary.json {t_parquet:.2f} s)")
     print(f"  plots              {t_plots:8.2f} s")
     print(f"  total              {total:8.2f} s")
     print(f"outputs / run alone: {t_out / t_run:.3f}   plots / run alone: {t_plots / t_run:.3f}")

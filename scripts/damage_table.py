@@ -32,8 +32,7 @@ INPUTS = {
 
 def one_case(args):
     surface, rate, inp = args
-    from ucav_jsb.sim.lockstep import run_scenario
-    from ucav_jsb.api import detector_factory_for
+    from ucav_jsb.api import simulate
     from ucav_jsb.config.scenario import scenario_from_dict
 
     d = {"name": f"{surface}-{rate}-{inp}", "aircraft": "ucav", "duration_s": 9.0,
@@ -42,8 +41,9 @@ def one_case(args):
          "damage": [{"at_s": 3.0, "surface": surface, "failure_rate": rate}],
          "sensors": {"seed": 1}}
     sc = scenario_from_dict(d, base_dir=Path.cwd())
-    r = run_scenario(sc, detector_factory_for(sc))
-    ev = r.events[0] if r.events else {}
+    r = simulate(sc)
+    events = r.summary["events"]
+    ev = events[0] if events else {}
     pos = r[f"{surface}_pos_deg"]
     t = r["time_s"]
     m = t > 3.5
@@ -55,7 +55,7 @@ def one_case(args):
             "est": ev.get("detected_failure_rate"), "time_s": ev.get("detection_time_s"),
             "obs_frac": ev.get("observable_fraction"),
             "model_current_rms_a": float((cur**2).mean() ** 0.5) if len(cur) else None,
-            "false_alarms": len(r.extra.get("false_alarms", [])), "saturated": sat,
+            "false_alarms": len(r.summary.get("false_alarms", [])), "saturated": sat,
             "error": r.error}
 
 

@@ -600,3 +600,16 @@ def test_scenario_with_bad_detector_block_names_the_key() -> None:
 def test_scenario_detector_none_gives_no_factory() -> None:
     assert make_detector_factory(_scenario(detector={"method": "none"})) is None
     assert make_detector_factory(_scenario()) is not None
+
+
+def test_output_log_grows_instead_of_dropping(captured_run, monkeypatch) -> None:
+    """The graded-output log starts small and grows: starting it empty gives the same
+    outputs (a log that dropped what did not fit would lose every one)."""
+    from ucav_jsb.detector import estimator
+
+    big, big_outputs = _replay(captured_run, captured_run["samples"])
+    monkeypatch.setattr(estimator, "INITIAL_OUTPUT_ROWS", 0)
+    small, small_outputs = _replay(captured_run, captured_run["samples"])
+    assert len(big_outputs) >= 1
+    assert small_outputs == big_outputs
+    assert np.array_equal(small, big, equal_nan=True)

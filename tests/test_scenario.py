@@ -27,6 +27,11 @@ from ucav_jsb.config.scenario import (
 DATA = Path(__file__).parent / "data" / "scenarios"
 
 
+def value(profile, t: float) -> float:
+    """A profile at one time (profiles are vectorised: the lockstep evaluates whole runs)."""
+    return float(profile.values(np.array([t]))[0])
+
+
 # --------------------------------------------------------------------------------------------
 # Profiles against analytic values
 # --------------------------------------------------------------------------------------------
@@ -34,45 +39,45 @@ DATA = Path(__file__).parent / "data" / "scenarios"
 
 def test_constant() -> None:
     p = profiles.Constant(2.5)
-    assert p.value(0.0) == p.value(1e6) == 2.5
+    assert value(p, 0.0) == value(p, 1e6) == 2.5
     assert p.bounds() == (2.5, 2.5)
 
 
 def test_step_switches_at_at_s_inclusive() -> None:
     p = profiles.Step(5.0, at_s=2.0, initial=1.0)
-    assert p.value(1.999) == 1.0
-    assert p.value(2.0) == 5.0  # edges belong to the later segment
-    assert p.value(10.0) == 5.0
+    assert value(p, 1.999) == 1.0
+    assert value(p, 2.0) == 5.0  # edges belong to the later segment
+    assert value(p, 10.0) == 5.0
     assert p.bounds() == (1.0, 5.0)
-    assert profiles.Step(3.0, at_s=1.0).value(0.0) == 0.0  # initial defaults to 0
+    assert value(profiles.Step(3.0, at_s=1.0), 0.0) == 0.0  # initial defaults to 0
 
 
 def test_square_half_periods_and_offset() -> None:
     p = profiles.Square(amplitude=3.0, period_s=10.0, offset=1.0, start_s=2.0)
-    assert p.value(0.0) == 1.0  # offset before start
-    assert p.value(2.0) == 4.0  # +A at the start
-    assert p.value(6.9) == 4.0
-    assert p.value(7.0) == -2.0  # -A from the half period
-    assert p.value(11.9) == -2.0
-    assert p.value(12.0) == 4.0  # next period
-    assert p.value(2.0 + 10.0 * 37 + 2.5) == 4.0  # many periods later, no drift
+    assert value(p, 0.0) == 1.0  # offset before start
+    assert value(p, 2.0) == 4.0  # +A at the start
+    assert value(p, 6.9) == 4.0
+    assert value(p, 7.0) == -2.0  # -A from the half period
+    assert value(p, 11.9) == -2.0
+    assert value(p, 12.0) == 4.0  # next period
+    assert value(p, 2.0 + 10.0 * 37 + 2.5) == 4.0  # many periods later, no drift
     assert p.bounds() == (-2.0, 4.0)
 
 
 def test_sine_matches_formula() -> None:
     a, period, off, start = 10.0, 4.0, 1.0, 2.0
     p = profiles.Sine(a, period, off, start)
-    assert p.value(1.0) == off
-    assert p.value(start) == pytest.approx(off)  # continuous at the start
-    assert p.value(start + period / 4) == pytest.approx(off + a)
-    assert p.value(start + 3 * period / 4) == pytest.approx(off - a)
+    assert value(p, 1.0) == off
+    assert value(p, start) == pytest.approx(off)  # continuous at the start
+    assert value(p, start + period / 4) == pytest.approx(off + a)
+    assert value(p, start + 3 * period / 4) == pytest.approx(off - a)
     for t in (2.3, 5.7, 13.1):
-        assert p.value(t) == pytest.approx(off + a * math.sin(2 * math.pi * (t - start) / period))
+        assert value(p, t) == pytest.approx(off + a * math.sin(2 * math.pi * (t - start) / period))
 
 
 def test_doublet() -> None:
     p = profiles.Doublet(amplitude=2.0, at_s=1.0, width_s=0.5, offset=0.5)
-    assert [p.value(t) for t in (0.9, 1.0, 1.49, 1.5, 1.99, 2.0, 5.0)] == [
+    assert [value(p, t) for t in (0.9, 1.0, 1.49, 1.5, 1.99, 2.0, 5.0)] == [
         0.5,
         2.5,
         2.5,
@@ -96,7 +101,7 @@ ALL_PROFILES = [
 @pytest.mark.parametrize("p", ALL_PROFILES, ids=lambda p: type(p).__name__)
 def test_values_is_the_vectorised_value(p: profiles.Profile) -> None:
     t = np.linspace(0.0, 12.0, 1201)
-    np.testing.assert_allclose(p.values(t), [p.value(float(x)) for x in t], atol=1e-12)
+    np.testing.assert_allclose(p.values(t), [value(p, float(x)) for x in t], atol=1e-12)
     lo, hi = p.bounds()
     assert lo - 1e-12 <= p.values(t).min() and p.values(t).max() <= hi + 1e-12
 

@@ -6,10 +6,9 @@ from __future__ import annotations
 import difflib
 import re
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from types import UnionType
-from typing import Annotated, Any, Union, get_args, get_origin
+from typing import Annotated, Any, NamedTuple, Union, get_args, get_origin
 
 from pydantic import BaseModel, Tag, ValidationError
 
@@ -18,10 +17,10 @@ from ucav_jsb.fields import fmt_number as _fmt
 FILE_PATH = "<file>"
 """The Problem path for problems with the file as a whole (missing, not YAML, empty, ...)."""
 
-@dataclass(frozen=True, slots=True)
-class Problem:
+class Problem(NamedTuple):
     """One thing wrong with a scenario: where (a key path like ``damage[1].failure_rate``, or
-    ``<file>`` for the file as a whole) and what, in words a user can act on."""
+    ``<file>`` for the file as a whole) and what, in words a user can act on. A pair, so
+    ``for path, message in exc.problems`` works."""
 
     path: str
     message: str

@@ -282,9 +282,12 @@ class FailureDetector:
         """Consume one sample (SI). Returns views of this sample's outputs per surface
         (reused buffers: copy to keep)."""
         m = self.model
-        if self._n_events + self._out.shape[1] > self._events.shape[0]:
+        need = self._n_events + self._out.shape[1]
+        if need > self._events.shape[0]:
             # one sample adds at most one output per surface: grow, never drop one
-            self._events = np.concatenate([self._events, np.zeros_like(self._events)])
+            grown = np.zeros((max(2 * self._events.shape[0], need), 4))
+            grown[:self._n_events] = self._events[:self._n_events]
+            self._events = grown
         self._n_events = _detector_step(
             self._st, self._ring, self._out, self._events, self._n_events, self._k,
             current_a, position_rad, flight_state, m.delta_deg, m.flow_deg, m.ch, self._meta,

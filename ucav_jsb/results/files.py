@@ -128,7 +128,11 @@ def read_timeseries(path: Path) -> pd.DataFrame:
 
     path = Path(path)
     if path.suffix == ".csv":
-        frame = pd.read_csv(path, index_col="time_s", float_precision="round_trip")
+        # pandas 3 parses floats exactly by default (and deprecates the option); pandas 2's
+        # default parser can be off by an ulp, so ask it for Python's exact conversion there
+        exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {
+            "float_precision": "round_trip"}
+        frame = pd.read_csv(path, index_col="time_s", **exact)
         return frame.astype("float64")
     if path.suffix == ".parquet":
         return pd.read_parquet(path)

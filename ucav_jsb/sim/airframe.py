@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-import numpy as np
 
 from ucav_jsb.surfaces import SURFACES
 from ucav_jsb.units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT, PSF_TO_PA,
@@ -348,9 +347,6 @@ class Airframe:
         per-step read of the lockstep."""
         return [n.get_double_value() * c for n, c in self._cmd_hinge]
 
-    def surface_commands_rad(self) -> list[float]:
-        return [n.get_double_value() for n in self._surf["cmd_rad"]]
-
     def surface_positions_rad(self) -> list[float]:
         return [n.get_double_value() for n in self._surf["pos_rad"]]
 
@@ -362,18 +358,12 @@ class Airframe:
     def hinge_moments_nm(self) -> list[float]:
         return [n.get_double_value() * FTLBF_TO_NM for n in self._surf["hinge_ftlbf"]]
 
-    def effectiveness(self) -> list[float]:
-        return [n.get_double_value() for n in self._surf["effectiveness"]]
-
     def flight_state(self) -> list[float]:
         """SI flight state in FLIGHT_STATE order (m, m/s, rad, rad/s)."""
         v = [n.get_double_value() for n in self._fs_nodes]
         v[0] *= FT_TO_M
         v[1] *= FT_TO_M
         return v
-
-    def flight_state_array(self) -> np.ndarray:
-        return np.array(self.flight_state())
 
     def sim_time_s(self) -> float:
         return self._node["time_s"].get_double_value()

@@ -1,10 +1,8 @@
 """Setpoint profiles: pure functions of time for the flight-control law's commands.
 
-A profile maps time (s) to a setpoint in the unit the user wrote (degrees for attitudes and
-heading, m/s for airspeed); the caller converts. ``value(t)`` is the per-step path: the
-co-simulation calls it every step (1 ms) for each channel, so it is plain float arithmetic
-with no numpy and no allocation. ``values(t)`` is the vectorised twin for plots and metrics;
-both give the same numbers at the same times.
+A profile maps times (s) to setpoints in the unit the user wrote (degrees for attitudes and
+heading, m/s for airspeed); the caller converts. ``values(t)`` is vectorised: the lockstep
+evaluates a whole run's setpoints once before it flies.
 
 Conventions shared by the periodic kinds (square, sine): before ``start_s`` the profile sits
 at ``offset``; from ``start_s`` on it oscillates about ``offset``. Edges belong to the later
@@ -31,12 +29,9 @@ PROFILE_KINDS: tuple[str, ...] = ("constant", "step", "square", "sine", "doublet
 class Profile(Protocol):
     """What the co-simulation needs from a setpoint profile."""
 
-    def value(self, t_s: float) -> float:
-        """The setpoint at time ``t_s`` (scalar path, called every step)."""
-        ...
 
     def values(self, t: np.ndarray) -> np.ndarray:
-        """The setpoint at each time in ``t`` (vectorised, same numbers as ``value``)."""
+        """The setpoint at each time in ``t``."""
         ...
 
     def bounds(self) -> tuple[float, float]:
@@ -52,8 +47,6 @@ def _as_float_array(t: np.ndarray) -> np.ndarray:
 class Constant:
     level: float
 
-    def value(self, t_s: float) -> float:
-        return self.level
 
     def values(self, t: np.ndarray) -> np.ndarray:
         return np.full_like(_as_float_array(t), self.level)
@@ -70,8 +63,6 @@ class Step:
     at_s: float
     initial: float = 0.0
 
-    def value(self, t_s: float) -> float:
-        return self.level if t_s >= self.at_s else self.initial
 
     def values(self, t: np.ndarray) -> np.ndarray:
         t = _as_float_array(t)
@@ -91,12 +82,6 @@ class Square:
     offset: float = 0.0
     start_s: float = 0.0
 
-    def value(self, t_s: float) -> float:
-        if t_s < self.start_s:
-            return self.offset
-        # Phase in [0, 1): float modulo keeps this exact at whole periods.
-        phase = ((t_s - self.start_s) / self.period_s) % 1.0
-        return self.offset + self.amplitude if phase < 0.5 else self.offset - self.amplitude
 
     def values(self, t: np.ndarray) -> np.ndarray:
         t = _as_float_array(t)
@@ -119,12 +104,6 @@ class Sine:
     offset: float = 0.0
     start_s: float = 0.0
 
-    def value(self, t_s: float) -> float:
-        if t_s < self.start_s:
-            return self.offset
-        return self.offset + self.amplitude * math.sin(
-            TWO_PI * (t_s - self.start_s) / self.period_s
-        )
 
     def values(self, t: np.ndarray) -> np.ndarray:
         t = _as_float_array(t)
@@ -146,11 +125,6 @@ class Doublet:
     width_s: float
     offset: float = 0.0
 
-    def value(self, t_s: float) -> float:
-        dt = t_s - self.at_s
-        if dt < 0.0 or dt >= 2.0 * self.width_s:
-            return self.offset
-        return self.offset + self.amplitude if dt < self.width_s else self.offset - self.amplitude
 
     def values(self, t: np.ndarray) -> np.ndarray:
         dt = _as_float_array(t) - self.at_s
