@@ -311,6 +311,10 @@ def render_aircraft(d: dict) -> str:
     for s, g in surf.items():
         props.append(f'    <property value="0.0">actuators/{s}-pos-rad</property>')
         props.append(f'    <property value="1.0">damage/{s}-effectiveness</property>')
+        # the truth side's departure from the design hinge data (scenario `plant:` block);
+        # the onboard model keeps the design tables
+        props.append(f'    <property value="1.0">plant/{s}-hinge-scale</property>')
+        props.append(f'    <property value="0.0">plant/{s}-hinge-offset-ftlbf</property>')
     props += ['    <property value="0">actuators/external</property>',
               '    <property value="0">ap/engage</property>',
               '    <property value="0.0">ap/pitch-cmd-rad</property>',
@@ -412,16 +416,25 @@ def render_aircraft(d: dict) -> str:
         and {'sideslip' if s == 'rudder' else 'angle of attack'}</description>
 {hinge_table(s, g)}
     </function>
-    <function name="aero/hinge/{s}-ftlbf">
-      <description>hinge moment of {s}: qbar x S {g['area']} m2 x c {g['chord']} m x C_h x
-        effectiveness (ft*lbf; Python converts to N*m)</description>
+    <function name="aero/hinge/{s}-aero-ftlbf">
+      <description>aerodynamic hinge moment of {s}: qbar x S {g['area']} m2 x c {g['chord']} m
+        x C_h x effectiveness x the plant's hinge scale (ft*lbf)</description>
       <product>
         <property>aero/qbar-psf</property>
         <value>{g['area'] * m2ft2:.9f}</value>
         <value>{g['chord'] / FT:.9f}</value>
         <property>aero/hinge/{s}-ch</property>
         <property>damage/{s}-effectiveness</property>
+        <property>plant/{s}-hinge-scale</property>
       </product>
+    </function>
+    <function name="aero/hinge/{s}-ftlbf">
+      <description>hinge moment of {s} the servo carries: aerodynamic + the plant's offset
+        (rigging, tab) (ft*lbf; Python converts to N*m)</description>
+      <sum>
+        <property>aero/hinge/{s}-aero-ftlbf</property>
+        <property>plant/{s}-hinge-offset-ftlbf</property>
+      </sum>
     </function>""")
 
     nl = "\n"

@@ -104,7 +104,7 @@ def _misspell_in_function(xml: Path, function_name: str) -> None:
     xml.write_text(text[:i] + "aero/qbar-pfs" + text[i + len("aero/qbar-psf"):])
 
 
-@pytest.mark.parametrize("function_name", ["aero/hinge/elevator_left-ftlbf",
+@pytest.mark.parametrize("function_name", ["aero/hinge/elevator_left-aero-ftlbf",
                                            "aero/coefficient/Cm_basic"])
 def test_misspelt_property_gives_clear_error_without_aborting(tmp_path: Path,
                                                               function_name: str) -> None:

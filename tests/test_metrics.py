@@ -1,13 +1,6 @@
-"""Scoring rules of ucav_jsb.metrics.score_events, on hand-built detector outputs (pure, fast).
-
-The rules (README "Scoring rules"; ucav_jsb/metrics.py docstring):
-- detection time: from the damage to the first graded output for that surface after it
-  (within 5 s);
-- `detected` when that grade is the nearest 10 % step to the truth (either neighbour on a half
-  step), `wrong_grade` otherwise;
-- `missed` when no output came within 5 s; `unobservable` when none came and the surface was
-  observable for less than half of those 5 s;
-- a false alarm is a graded output on a surface with no damage on it in the previous 5 s.
+"""Strict scoring rules of ucav_jsb.results.scoring.score_events, on hand-built detector
+outputs (pure, fast). The rules are in the module docstring and the README ("Scoring rules");
+one test (at least) per rule.
 
 Outputs are (time_s, surface index, accepted failure rate, grade), as FailureDetector.outputs.
 """
@@ -17,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ucav_jsb.results.scoring import DETECTION_WINDOW_S, expected_grades, score_events
+from ucav_jsb.results.scoring import (DETECTION_WINDOW_S, TRUTH_RMS_WINDOW_S, expected_grades,
+                                      running_rms, score_events)
 from ucav_jsb.surfaces import SURFACES
 
 EL = SURFACES.index("elevator_left")
@@ -30,14 +24,22 @@ def ev(at_s: float, rate: float, surface: str = "elevator_left") -> dict:
     return {"surface": surface, "at_s": at_s, "failure_rate": rate}
 
 
-def observable_track(frac: float, t0: float, surface: str = "elevator_left",
-                     dt: float = 0.01, duration: float = 20.0) -> dict:
-    """An observable flag that is 1 for the first `frac` of the 5 s after t0 and 0 after."""
+LOADED_A = 0.1  # a true hinge current well above the 20 mA observability level
+# after the load drops from LOADED_A to 0, the trailing RMS stays above 20 mA this long
+RMS_TAIL_S = TRUTH_RMS_WINDOW_S * (1.0 - (0.02 / LOADED_A) ** 2)
+
+
+def truth_track(frac: float, t0: float, surface: str = "elevator_left",
+                dt: float = 0.001, duration: float = 20.0) -> dict:
+    """A true hinge current of LOADED_A up to t0 + frac x 5 s and zero after."""
     t = np.arange(0.0, duration, dt)
-    ob = np.zeros_like(t)
-    ob[t <= t0] = 1.0
-    ob[(t > t0) & (t <= t0 + frac * DETECTION_WINDOW_S)] = 1.0
-    return {surface: (t, ob)}
+    cur = np.where(t <= t0 + frac * DETECTION_WINDOW_S, LOADED_A, 0.0)
+    return {surface: (t, cur)}
+
+
+def low_fraction(frac: float) -> float:
+    """The analytic fraction of the window with a running RMS below 20 mA, for truth_track."""
+    return max(0.0, (1.0 - frac) * DETECTION_WINDOW_S - RMS_TAIL_S) / DETECTION_WINDOW_S
 
 
 def test_window_is_five_seconds() -> None:
@@ -94,7 +96,7 @@ def test_first_output_counts_not_a_later_one() -> None:
 
 def test_outputs_of_other_surfaces_are_ignored() -> None:
     # An aileron output before the elevator's: the elevator's detection time ignores it.
-    outputs = [(3.2, AL, 0.3, 0.3), (3.5, EL, 0.4, 0.4), (4.0, EL, 0.41, 0.5)]
+    outputs = [(3.2, AL, 0.3, 0.3), (3.5, EL, 0.4, 0.4)]
     scored, fa = score_events([ev(3.0, 0.4)], outputs, STEP)
     assert scored[0]["outcome"] == "detected"
     assert scored[0]["detection_time_s"] == pytest.approx(0.5)
@@ -103,7 +105,7 @@ def test_outputs_of_other_surfaces_are_ignored() -> None:
 
 
 def test_only_other_surface_outputs_means_missed() -> None:
-    obs = observable_track(1.0, 3.0)
+    obs = truth_track(1.0, 3.0)
     scored, fa = score_events([ev(3.0, 0.4)], [(3.9, RU, 0.4, 0.4)], STEP, obs)
     assert scored[0]["outcome"] == "missed"
     assert scored[0]["detection_time_s"] is None
@@ -112,11 +114,11 @@ def test_only_other_surface_outputs_means_missed() -> None:
 
 
 def test_missed_when_no_output_within_five_seconds() -> None:
-    obs = observable_track(1.0, 3.0)
+    obs = truth_track(1.0, 3.0)
     # the output comes 5.1 s after the damage: too late -> missed, and a false alarm
     scored, fa = score_events([ev(3.0, 0.4)], [(8.1, EL, 0.4, 0.4)], STEP, obs)
     assert scored[0]["outcome"] == "missed"
-    assert scored[0]["observable_fraction"] == pytest.approx(1.0)
+    assert scored[0]["truth_low_current_fraction"] == pytest.approx(0.0)
     assert len(fa) == 1 and fa[0]["time_s"] == pytest.approx(8.1)
     # 4.9 s after: still a detection, and no false alarm
     scored, fa = score_events([ev(3.0, 0.4)], [(7.9, EL, 0.4, 0.4)], STEP, obs)
@@ -131,20 +133,39 @@ def test_missed_without_observability_record() -> None:
 
 
 @pytest.mark.parametrize("frac, outcome", [(0.0, "unobservable"), (0.3, "unobservable"),
-                                           (0.45, "unobservable"), (0.55, "missed"),
+                                           (0.35, "unobservable"), (0.45, "missed"),
                                            (0.8, "missed"), (1.0, "missed")])
-def test_unobservable_when_observable_less_than_half_the_window(frac, outcome) -> None:
-    obs = observable_track(frac, 3.0)
+def test_unobservable_when_true_current_low_more_than_half_the_window(frac, outcome) -> None:
+    obs = truth_track(frac, 3.0)
     scored, fa = score_events([ev(3.0, 0.4)], [], STEP, obs)
     assert scored[0]["outcome"] == outcome
-    assert scored[0]["observable_fraction"] == pytest.approx(frac, abs=0.01)
+    assert scored[0]["truth_low_current_fraction"] == pytest.approx(low_fraction(frac),
+                                                                    abs=0.002)
     assert fa == []
+
+
+def test_unobservable_is_decided_by_the_truth_not_the_detector() -> None:
+    """The scorer takes no detector setting or flag: only the true hinge current decides."""
+    import inspect
+
+    params = set(inspect.signature(score_events).parameters)
+    assert params == {"events", "outputs", "step", "truth_current", "record_end_s"}
+    # a surface whose true current is loaded but whose detector said nothing: missed
+    scored, _ = score_events([ev(3.0, 0.4)], [], STEP, truth_track(1.0, 3.0))
+    assert scored[0]["outcome"] == "missed"
+
+
+def test_running_rms_of_a_sine_is_amplitude_over_root_two() -> None:
+    t = np.arange(0.0, 3.0, 0.001)
+    x = 0.05 * np.sin(2 * np.pi * 4.0 * t)  # 4 Hz: 0.5 s holds two whole periods
+    rms = running_rms(t, x, TRUTH_RMS_WINDOW_S)
+    assert rms[t >= 1.0] == pytest.approx(0.05 / np.sqrt(2.0), rel=2e-3)
 
 
 def test_unobservable_is_per_surface() -> None:
     # The rudder being unobservable says nothing about the elevator.
-    obs = {**observable_track(1.0, 3.0, "elevator_left"),
-           **observable_track(0.0, 3.0, "rudder")}
+    obs = {**truth_track(1.0, 3.0, "elevator_left"),
+           **truth_track(0.0, 3.0, "rudder")}
     scored, _ = score_events([ev(3.0, 0.4, "elevator_left"), ev(3.0, 0.4, "rudder")], [],
                              STEP, obs)
     assert [e["outcome"] for e in scored] == ["missed", "unobservable"]
@@ -165,16 +186,34 @@ def test_output_before_the_damage_is_a_false_alarm() -> None:
     assert [f["time_s"] for f in fa] == [9.5]
 
 
-@pytest.mark.parametrize("delay, is_false_alarm", [(0.5, False), (4.9, False), (5.1, True),
-                                                   (7.0, True)])
-def test_false_alarm_boundary_five_seconds_after_damage(delay, is_false_alarm) -> None:
-    # a first, right output, then a second grade change `delay` after the damage
-    outputs = [(3.9, EL, 0.4, 0.4), (3.0 + delay, EL, 0.5, 0.5)] if delay > 0.9 else \
-        [(3.0 + delay, EL, 0.4, 0.4)]
-    _, fa = score_events([ev(3.0, 0.4)], outputs, STEP)
-    assert (len(fa) == 1) is is_false_alarm
-    if is_false_alarm:
-        assert fa[0]["time_s"] == pytest.approx(3.0 + delay)
+@pytest.mark.parametrize("delay", [1.5, 4.9, 5.1, 7.0])
+def test_any_change_after_the_first_output_is_a_regrade(delay) -> None:
+    """The paper's "once in place": a first right output changed later (inside or past the
+    5 s window, before the next event) is unstable, not detected and not a false alarm."""
+    outputs = [(3.9, EL, 0.4, 0.4), (3.0 + delay, EL, 0.5, 0.5)]
+    scored, fa = score_events([ev(3.0, 0.4)], outputs, STEP)
+    assert scored[0]["outcome"] == "unstable"
+    assert scored[0]["regrades"] == 1
+    assert scored[0]["detected_grade"] == pytest.approx(0.4)
+    assert fa == []
+
+
+def test_regrade_back_to_the_right_grade_is_still_unstable() -> None:
+    outputs = [(3.9, EL, 0.4, 0.4), (5.2, EL, 0.0, 0.0), (6.4, EL, 0.4, 0.4)]
+    scored, _ = score_events([ev(3.0, 0.4)], outputs, STEP)
+    assert scored[0]["outcome"] == "unstable" and scored[0]["regrades"] == 2
+
+
+def test_regrades_stop_at_the_next_event_on_that_surface() -> None:
+    outputs = [(3.9, EL, 0.2, 0.2), (10.9, EL, 0.7, 0.7)]
+    scored, fa = score_events([ev(3.0, 0.2), ev(10.0, 0.7)], outputs, STEP)
+    assert [e["outcome"] for e in scored] == ["detected", "detected"]
+    assert [e["regrades"] for e in scored] == [0, 0] and fa == []
+
+
+def test_no_single_output_means_detected_with_zero_regrades() -> None:
+    scored, _ = score_events([ev(3.0, 0.4)], [(3.9, EL, 0.4, 0.4)], STEP)
+    assert scored[0]["outcome"] == "detected" and scored[0]["regrades"] == 0
 
 
 def test_damage_on_another_surface_does_not_excuse_an_output() -> None:
@@ -197,7 +236,7 @@ def test_next_damage_on_same_surface_ends_the_window() -> None:
     # 5.9 s belongs to the second event only
     events = [ev(3.0, 0.2), ev(5.0, 0.6)]
     scored, fa = score_events(events, [(5.9, EL, 0.6, 0.6)], STEP,
-                              observable_track(1.0, 3.0))
+                              truth_track(1.0, 3.0))
     assert scored[0]["outcome"] == "missed"
     assert scored[1]["outcome"] == "detected"
     assert scored[1]["detection_time_s"] == pytest.approx(0.9)
@@ -213,10 +252,29 @@ def test_events_keep_their_fields() -> None:
     assert e["surface"] == "elevator_left" and e["at_s"] == 7.0 and e["failure_rate"] == 0.2
 
 
-def test_held_grade_already_right_counts_as_detected() -> None:
-    # a 4 % failure grades to 0.0, the grade a healthy surface already holds: no output needed
-    scored, fa = score_events([ev(3.0, 0.04)], [], STEP, observable_track(1.0, 3.0))
-    assert scored[0]["outcome"] == "detected"
-    assert scored[0]["detected_grade"] == pytest.approx(0.0)
+def test_held_grade_already_right_is_below_resolution() -> None:
+    # a 4 % failure grades to 0.0, the grade a healthy surface already holds: nothing to
+    # detect -- left out of the rates, never counted as a detection
+    scored, fa = score_events([ev(3.0, 0.04)], [], STEP, truth_track(1.0, 3.0))
+    assert scored[0]["outcome"] == "below_resolution"
+    assert scored[0]["detected_grade"] is None
     assert scored[0]["detection_time_s"] is None
     assert fa == []
+
+
+def test_events_after_the_record_ended_are_not_flown() -> None:
+    events = [ev(3.0, 0.4), ev(8.0, 0.7), ev(6.0, 0.5, "aileron_left")]
+    scored, fa = score_events(events, [(3.9, EL, 0.4, 0.4)], STEP,
+                              truth_track(1.0, 3.0), record_end_s=6.0)
+    assert [e["outcome"] for e in scored] == ["detected", "not_flown", "not_flown"]
+    assert fa == []
+
+
+def test_failure_right_after_damage_is_missed_not_unobservable() -> None:
+    """A loaded surface hit 0.1 s before the record ends, with no output: missed (strict)."""
+    track = truth_track(1.0, 3.0)
+    t, cur = track["elevator_left"]
+    keep = t <= 3.1
+    scored, _ = score_events([ev(3.0, 0.4)], [], STEP, {"elevator_left": (t[keep], cur[keep])},
+                             record_end_s=3.1)
+    assert scored[0]["outcome"] == "missed"

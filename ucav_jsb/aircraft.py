@@ -51,8 +51,9 @@ def _floats(text: str) -> list[float]:
 
 
 def read_hinge_tables(aircraft_dir: Path) -> dict[str, HingeTable]:
-    """Parse `aero/hinge/<surface>-ch` (table) and `aero/hinge/<surface>-ftlbf` (the area and
-    chord factors, in ft2 and ft) for each of the five surfaces."""
+    """Parse `aero/hinge/<surface>-ch` (table) and `aero/hinge/<surface>-aero-ftlbf` (the area
+    and chord factors, in ft2 and ft) for each of the five surfaces: the design hinge data,
+    without the plant's departures (hinge scale and offset properties) the truth side adds."""
     aircraft_dir = Path(aircraft_dir)
     xml_path = aircraft_dir / f"{aircraft_dir.name}.xml"
     try:
@@ -64,9 +65,10 @@ def read_hinge_tables(aircraft_dir: Path) -> dict[str, HingeTable]:
     problems = []
     for s in SURFACES:
         fch = funcs.get(f"aero/hinge/{s}-ch")
-        fmom = funcs.get(f"aero/hinge/{s}-ftlbf")
+        fmom = funcs.get(f"aero/hinge/{s}-aero-ftlbf")
         if fch is None or fmom is None:
-            problems.append(f"{xml_path}: missing aero/hinge/{s}-ch or aero/hinge/{s}-ftlbf")
+            problems.append(f"{xml_path}: missing aero/hinge/{s}-ch or "
+                            f"aero/hinge/{s}-aero-ftlbf")
             continue
         table = fch.find("table")
         ivars = [iv.text.strip() for iv in table.findall("independentVar")]
@@ -76,8 +78,8 @@ def read_hinge_tables(aircraft_dir: Path) -> dict[str, HingeTable]:
         data = np.array([_floats(r) for r in rows[1:]])
         values = [float(v.text) for v in fmom.find("product").findall("value")]
         if len(values) != 2:
-            problems.append(f"{xml_path}: aero/hinge/{s}-ftlbf must hold exactly two <value>s "
-                            "(area ft2, chord ft)")
+            problems.append(f"{xml_path}: aero/hinge/{s}-aero-ftlbf must hold exactly two "
+                            "<value>s (area ft2, chord ft)")
             continue
         tables[s] = HingeTable(
             surface=s, delta_deg=data[:, 0].copy(), flow_deg=cols, flow_variable=flow,

@@ -140,9 +140,12 @@ def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: b
         "trim": flight.trim, "events": flight.events}
     if isinstance(flight.detector, _FlownDetector):
         t = frame.index.to_numpy()
-        observable = {s: frame[f"{s}_observable"].to_numpy() for s in SURFACES}
-        summary.update(score_flight(flight.events, flight.detector.det.outputs,
-                                    flight.detector.settings.grade_step, t, observable))
+        truth_current = {s: np.abs(frame[f"{s}_hinge_nm"].to_numpy()) * k
+                         for s, k in zip(SURFACES, flight.amps_per_hinge_nm)}
+        scheduled = [{"surface": e.surface, "at_s": e.at_s, "failure_rate": e.failure_rate}
+                     for e in sc.damage_schedule()]
+        summary.update(score_flight(scheduled, flight.detector.det.outputs,
+                                    flight.detector.settings.grade_step, t, truth_current))
         summary["detector"] = _as_dict(flight.detector.settings)
     summary.update(_provenance(sc))
     return RunResult(frame, summary)

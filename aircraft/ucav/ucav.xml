@@ -87,14 +87,24 @@
          that read them; a misspelt name then fails at load). -->
     <property value="0.0">actuators/elevator_left-pos-rad</property>
     <property value="1.0">damage/elevator_left-effectiveness</property>
+    <property value="1.0">plant/elevator_left-hinge-scale</property>
+    <property value="0.0">plant/elevator_left-hinge-offset-ftlbf</property>
     <property value="0.0">actuators/elevator_right-pos-rad</property>
     <property value="1.0">damage/elevator_right-effectiveness</property>
+    <property value="1.0">plant/elevator_right-hinge-scale</property>
+    <property value="0.0">plant/elevator_right-hinge-offset-ftlbf</property>
     <property value="0.0">actuators/aileron_left-pos-rad</property>
     <property value="1.0">damage/aileron_left-effectiveness</property>
+    <property value="1.0">plant/aileron_left-hinge-scale</property>
+    <property value="0.0">plant/aileron_left-hinge-offset-ftlbf</property>
     <property value="0.0">actuators/aileron_right-pos-rad</property>
     <property value="1.0">damage/aileron_right-effectiveness</property>
+    <property value="1.0">plant/aileron_right-hinge-scale</property>
+    <property value="0.0">plant/aileron_right-hinge-offset-ftlbf</property>
     <property value="0.0">actuators/rudder-pos-rad</property>
     <property value="1.0">damage/rudder-effectiveness</property>
+    <property value="1.0">plant/rudder-hinge-scale</property>
+    <property value="0.0">plant/rudder-hinge-offset-ftlbf</property>
     <property value="0">actuators/external</property>
     <property value="0">ap/engage</property>
     <property value="0.0">ap/pitch-cmd-rad</property>
@@ -366,16 +376,25 @@
           </tableData>
         </table>
     </function>
-    <function name="aero/hinge/elevator_left-ftlbf">
-      <description>hinge moment of elevator_left: qbar x S 0.55 m2 x c 0.38 m x C_h x
-        effectiveness (ft*lbf; Python converts to N*m)</description>
+    <function name="aero/hinge/elevator_left-aero-ftlbf">
+      <description>aerodynamic hinge moment of elevator_left: qbar x S 0.55 m2 x c 0.38 m
+        x C_h x effectiveness x the plant's hinge scale (ft*lbf)</description>
       <product>
         <property>aero/qbar-psf</property>
         <value>5.920150729</value>
         <value>1.246719160</value>
         <property>aero/hinge/elevator_left-ch</property>
         <property>damage/elevator_left-effectiveness</property>
+        <property>plant/elevator_left-hinge-scale</property>
       </product>
+    </function>
+    <function name="aero/hinge/elevator_left-ftlbf">
+      <description>hinge moment of elevator_left the servo carries: aerodynamic + the plant's offset
+        (rigging, tab) (ft*lbf; Python converts to N*m)</description>
+      <sum>
+        <property>aero/hinge/elevator_left-aero-ftlbf</property>
+        <property>plant/elevator_left-hinge-offset-ftlbf</property>
+      </sum>
     </function>
     <function name="aero/hinge/elevator_right-ch">
       <description>hinge-moment coefficient of elevator_right (load convention), over its deflection
@@ -401,16 +420,25 @@
           </tableData>
         </table>
     </function>
-    <function name="aero/hinge/elevator_right-ftlbf">
-      <description>hinge moment of elevator_right: qbar x S 0.55 m2 x c 0.38 m x C_h x
-        effectiveness (ft*lbf; Python converts to N*m)</description>
+    <function name="aero/hinge/elevator_right-aero-ftlbf">
+      <description>aerodynamic hinge moment of elevator_right: qbar x S 0.55 m2 x c 0.38 m
+        x C_h x effectiveness x the plant's hinge scale (ft*lbf)</description>
       <product>
         <property>aero/qbar-psf</property>
         <value>5.920150729</value>
         <value>1.246719160</value>
         <property>aero/hinge/elevator_right-ch</property>
         <property>damage/elevator_right-effectiveness</property>
+        <property>plant/elevator_right-hinge-scale</property>
       </product>
+    </function>
+    <function name="aero/hinge/elevator_right-ftlbf">
+      <description>hinge moment of elevator_right the servo carries: aerodynamic + the plant's offset
+        (rigging, tab) (ft*lbf; Python converts to N*m)</description>
+      <sum>
+        <property>aero/hinge/elevator_right-aero-ftlbf</property>
+        <property>plant/elevator_right-hinge-offset-ftlbf</property>
+      </sum>
     </function>
     <function name="aero/hinge/aileron_left-ch">
       <description>hinge-moment coefficient of aileron_left (load convention), over its deflection
@@ -436,16 +464,25 @@
           </tableData>
         </table>
     </function>
-    <function name="aero/hinge/aileron_left-ftlbf">
-      <description>hinge moment of aileron_left: qbar x S 0.45 m2 x c 0.3 m x C_h x
-        effectiveness (ft*lbf; Python converts to N*m)</description>
+    <function name="aero/hinge/aileron_left-aero-ftlbf">
+      <description>aerodynamic hinge moment of aileron_left: qbar x S 0.45 m2 x c 0.3 m
+        x C_h x effectiveness x the plant's hinge scale (ft*lbf)</description>
       <product>
         <property>aero/qbar-psf</property>
         <value>4.843759688</value>
         <value>0.984251969</value>
         <property>aero/hinge/aileron_left-ch</property>
         <property>damage/aileron_left-effectiveness</property>
+        <property>plant/aileron_left-hinge-scale</property>
       </product>
+    </function>
+    <function name="aero/hinge/aileron_left-ftlbf">
+      <description>hinge moment of aileron_left the servo carries: aerodynamic + the plant's offset
+        (rigging, tab) (ft*lbf; Python converts to N*m)</description>
+      <sum>
+        <property>aero/hinge/aileron_left-aero-ftlbf</property>
+        <property>plant/aileron_left-hinge-offset-ftlbf</property>
+      </sum>
     </function>
     <function name="aero/hinge/aileron_right-ch">
       <description>hinge-moment coefficient of aileron_right (load convention), over its deflection
@@ -471,16 +508,25 @@
           </tableData>
         </table>
     </function>
-    <function name="aero/hinge/aileron_right-ftlbf">
-      <description>hinge moment of aileron_right: qbar x S 0.45 m2 x c 0.3 m x C_h x
-        effectiveness (ft*lbf; Python converts to N*m)</description>
+    <function name="aero/hinge/aileron_right-aero-ftlbf">
+      <description>aerodynamic hinge moment of aileron_right: qbar x S 0.45 m2 x c 0.3 m
+        x C_h x effectiveness x the plant's hinge scale (ft*lbf)</description>
       <product>
         <property>aero/qbar-psf</property>
         <value>4.843759688</value>
         <value>0.984251969</value>
         <property>aero/hinge/aileron_right-ch</property>
         <property>damage/aileron_right-effectiveness</property>
+        <property>plant/aileron_right-hinge-scale</property>
       </product>
+    </function>
+    <function name="aero/hinge/aileron_right-ftlbf">
+      <description>hinge moment of aileron_right the servo carries: aerodynamic + the plant's offset
+        (rigging, tab) (ft*lbf; Python converts to N*m)</description>
+      <sum>
+        <property>aero/hinge/aileron_right-aero-ftlbf</property>
+        <property>plant/aileron_right-hinge-offset-ftlbf</property>
+      </sum>
     </function>
     <function name="aero/hinge/rudder-ch">
       <description>hinge-moment coefficient of rudder (load convention), over its deflection
@@ -506,16 +552,25 @@
           </tableData>
         </table>
     </function>
-    <function name="aero/hinge/rudder-ftlbf">
-      <description>hinge moment of rudder: qbar x S 0.75 m2 x c 0.4 m x C_h x
-        effectiveness (ft*lbf; Python converts to N*m)</description>
+    <function name="aero/hinge/rudder-aero-ftlbf">
+      <description>aerodynamic hinge moment of rudder: qbar x S 0.75 m2 x c 0.4 m
+        x C_h x effectiveness x the plant's hinge scale (ft*lbf)</description>
       <product>
         <property>aero/qbar-psf</property>
         <value>8.072932813</value>
         <value>1.312335958</value>
         <property>aero/hinge/rudder-ch</property>
         <property>damage/rudder-effectiveness</property>
+        <property>plant/rudder-hinge-scale</property>
       </product>
+    </function>
+    <function name="aero/hinge/rudder-ftlbf">
+      <description>hinge moment of rudder the servo carries: aerodynamic + the plant's offset
+        (rigging, tab) (ft*lbf; Python converts to N*m)</description>
+      <sum>
+        <property>aero/hinge/rudder-aero-ftlbf</property>
+        <property>plant/rudder-hinge-offset-ftlbf</property>
+      </sum>
     </function>
 
     <axis name="LIFT">

@@ -17,8 +17,9 @@ from pathlib import Path
 
 
 from ucav_jsb.surfaces import SURFACES
-from ucav_jsb.units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT, PSF_TO_PA,
-                    RAD_TO_DEG, RANKINE_TO_K, SLUGFT3_TO_KGM3)
+from ucav_jsb.units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT,
+                            NM_TO_FTLBF, PSF_TO_PA, RAD_TO_DEG, RANKINE_TO_K,
+                            SLUGFT3_TO_KGM3)
 
 # JSBSim prints a banner from C++ unless told otherwise; the library never prints.
 os.environ.setdefault("JSBSIM_DEBUG", "0")
@@ -87,6 +88,12 @@ SETUP_PROPS = {
     "turbulence_type": "atmosphere/turb-type",
     "turbulence_severity": "atmosphere/turbulence/milspec/severity",
     "turbulence_wind_fps": "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps",
+    # the non-standard day: temperature bias in Rankine (JSBSim's FGStandardAtmosphere),
+    # steady wind in the local NED frame, ft/s
+    "delta_t_r": "atmosphere/delta-T",
+    "wind_north_fps": "atmosphere/wind-north-fps",
+    "wind_east_fps": "atmosphere/wind-east-fps",
+    "wind_down_fps": "atmosphere/wind-down-fps",
 }
 AP_OUTPUTS = ("ap/pitch-demand-rad", "ap/roll-demand-rad", "ap/yaw-demand-rad",
               "ap/throttle-pi", "ap/pitch-pi", "ap/roll-pi")
@@ -96,8 +103,11 @@ SURFACE_PROPS = {
     "pos_rad": "fcs/{s}-pos-rad",  # what the aerodynamics uses
     "actuator_pos_rad": "actuators/{s}-pos-rad",  # written by Python
     "effectiveness": "damage/{s}-effectiveness",
-    "hinge_ftlbf": "aero/hinge/{s}-ftlbf",
+    "hinge_ftlbf": "aero/hinge/{s}-ftlbf",  # what the servo carries
     "ch": "aero/hinge/{s}-ch",
+    # the plant's departure from the design hinge data (1 and 0: none)
+    "hinge_scale": "plant/{s}-hinge-scale",
+    "hinge_offset_ftlbf": "plant/{s}-hinge-offset-ftlbf",
 }
 FLIGHT_STATE = ("altitude_m", "airspeed_mps", "alpha_rad", "beta_rad", "phi_rad", "theta_rad",
                 "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s")
@@ -306,6 +316,22 @@ class Airframe:
         self.fdm[SETUP_PROPS["turbulence_wind_fps"]] = {
             "light": 15.0, "moderate": 30.0, "severe": 45.0}[level] * 1.6878
         self.fdm[SETUP_PROPS["turbulence_severity"]] = TURBULENCE[level]
+
+    def set_atmosphere(self, delta_t_k: float = 0.0,
+                       wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """A non-standard day (temperature bias, K) and a steady wind (north, east, down,
+        m/s) on the truth side. Set before trimming: the trim flies in this air."""
+        self.fdm[SETUP_PROPS["delta_t_r"]] = delta_t_k / RANKINE_TO_K
+        for key, v in zip(("wind_north_fps", "wind_east_fps", "wind_down_fps"), wind_ned_mps):
+            self.fdm[SETUP_PROPS[key]] = v * M_TO_FT
+
+    def set_hinge_departure(self, scale: list[float], offset_nm: list[float]) -> None:
+        """The plant's hinge moments: JSBSim's design moment x scale + offset, per surface
+        (SURFACES order). The detector's onboard tables stay the design values."""
+        for node, v in zip(self._surf["hinge_scale"], scale):
+            node.set_double_value(float(v))
+        for node, v in zip(self._surf["hinge_offset_ftlbf"], offset_nm):
+            node.set_double_value(float(v) * NM_TO_FTLBF)
 
     def set_setpoints(self, pitch_rad: float | None = None, roll_rad: float | None = None,
                       heading_rad: float | None = None, airspeed_mps: float | None = None

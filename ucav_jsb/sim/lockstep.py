@@ -67,6 +67,8 @@ class Flight:
     wall_time_s: float
     events: list[dict[str, Any]]  # damage applied: surface, at_s, failure_rate
     trim: dict[str, float]
+    # per surface, the true servo's 1/(N C_m) [A/(N m)]: hinge moment -> holding current
+    amps_per_hinge_nm: tuple[float, ...] = ()
     detector: Any = None
 
 
@@ -241,7 +243,9 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     return Flight(
         scenario_name=name, columns=cols, data=rec, completed=error is None, error=error,
         error_time_s=error_time, sim_time_s=(k * dt if error is None else (error_time or 0.0)),
-        wall_time_s=wall, events=events, trim=trim_d, detector=detector)
+        wall_time_s=wall, events=events, trim=trim_d,
+        amps_per_hinge_nm=tuple(1.0 / (p.gear_ratio * p.motor.cm_nm_per_a) for p in act_params),
+        detector=detector)
 
 
 @njit(cache=True, nogil=True)
