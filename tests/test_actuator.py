@@ -301,3 +301,30 @@ def test_load_actuator_params_reports_every_problem() -> None:
                  "surfaces.aileron_right.supply_v", "surfaces.rudder.travel_deg",
                  "surfaces.elevator_right.ki_v_per_rad_s", "surfaces.flaperon"):
         assert any(line.startswith(path) for line in lines), (path, lines)
+
+
+def test_actuators_file_problems_name_their_full_path_all_at_once() -> None:
+    mapping = _good_mapping()
+    mapping["motor"]["ra_ohms"] = 13.0
+    mapping["surfaces"]["rudder"]["travel_deg"] = 120.0
+    mapping["surfaces"]["rudder"]["travel_rad"] = 0.5
+    mapping["surfaces"]["aileron_left"]["supply_v"] = True
+    with pytest.raises(ValueError) as info:
+        load_actuator_params(mapping)
+    assert str(info.value).splitlines() == [
+        "motor.ra_ohms: unknown key; did you mean 'ra_ohm'?",
+        "surfaces.aileron_left.supply_v: must be a number (got True)",
+        "surfaces.rudder.travel_deg: must be > 0 deg and <= 90 deg (got 120)",
+        "surfaces.rudder.travel_rad: unknown key; did you mean 'travel_deg'?",
+    ]
+
+
+def test_the_ucav_actuators_file_loads_with_its_gains() -> None:
+    import yaml
+
+    from ucav_jsb.aircraft import aircraft_root
+
+    raw = yaml.safe_load((aircraft_root() / "ucav" / "actuators.yaml").read_text())
+    params = load_actuator_params(raw)
+    assert params["rudder"].gear_ratio == 43.0 and params["rudder"].kp_v_per_rad == 3169.5997
+    assert params["aileron_left"].travel_rad == pytest.approx(20 * DEG)

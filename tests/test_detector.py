@@ -25,9 +25,11 @@ from ussa76 import R0, USSA76_GEOMETRIC, USSA76_GEOPOTENTIAL, geometric_m, geopo
 
 import ucav_jsb
 from ucav_jsb.aircraft import aircraft_root, read_hinge_tables
+from pydantic import ValidationError
+
+from ucav_jsb.config.problems import problems_from_validation_error
 from ucav_jsb.detector import (
     DetectorConfig,
-    DetectorConfigError,
     FailureDetector,
     OnboardModel,
 )
@@ -234,7 +236,7 @@ def captured_run():
 
 def _replay(cap, samples):
     sc = cap["scenario"]
-    cfg = DetectorConfig.from_mapping(dict(sc.detector))
+    cfg = sc.detector
     det = FailureDetector(cfg, OnboardModel.from_aircraft(sc.aircraft_dir), cap["sample_dt"])
     outs = []
     for s in samples:
@@ -547,7 +549,7 @@ def test_healthy_steady_stream_gives_no_output(tables, actuators, model) -> None
 
 
 def test_config_defaults_are_the_papers() -> None:
-    c = DetectorConfig.from_mapping({})
+    c = DetectorConfig.model_validate({})
     assert c.method == "paper"
     assert c.window_s == 0.4
     assert c.max_change == 0.06
@@ -556,11 +558,12 @@ def test_config_defaults_are_the_papers() -> None:
 
 
 def test_config_reports_every_problem_with_did_you_mean() -> None:
-    with pytest.raises(DetectorConfigError) as exc:
-        DetectorConfig.from_mapping({"windw_s": 0.4, "max_change": 2.0, "method": "papr",
+    with pytest.raises(ValidationError) as exc:
+        DetectorConfig.model_validate({"windw_s": 0.4, "max_change": 2.0, "method": "papr",
                                      "grade_step": "tenth",
                                      "model_error": {"hinge_scal": 1.1, "motor_scale": 9.0}})
-    problems = dict(exc.value.problems)
+    problems = {p.path: p.message
+                for p in problems_from_validation_error(exc.value, DetectorConfig)}
     assert set(problems) == {"windw_s", "max_change", "method", "grade_step",
                              "model_error.hinge_scal", "model_error.motor_scale"}, problems
     assert "did you mean 'window_s'" in problems["windw_s"]
@@ -573,11 +576,11 @@ def test_config_reports_every_problem_with_did_you_mean() -> None:
 
 
 def test_config_accepts_valid_values() -> None:
-    c = DetectorConfig.from_mapping({"window_s": 0.3, "max_change": 0.05, "block_samples": 5,
+    c = DetectorConfig.model_validate({"window_s": 0.3, "max_change": 0.05, "block_samples": 5,
                                      "model_error": {"hinge_scale": 1.05}})
     assert c.window_s == 0.3 and c.max_change == 0.05 and c.block_samples == 5
     assert c.model_error.hinge_scale == 1.05 and c.model_error.motor_scale == 1.0
-    assert DetectorConfig.from_mapping({"method": "none"}).method == "none"
+    assert DetectorConfig.model_validate({"method": "none"}).method == "none"
 
 
 def test_scenario_with_bad_detector_block_names_the_key() -> None:

@@ -15,6 +15,7 @@ import yaml
 from ucav_jsb.sim import profiles
 from ucav_jsb.config.dotted import get_dotted, parse_dotted, set_dotted
 from ucav_jsb.config.problems import FILE_PATH, Problem, ScenarioError
+from ucav_jsb.detector import DetectorConfig
 from ucav_jsb.config.scenario import (
     Scenario,
     load_scenario,
@@ -165,7 +166,8 @@ def test_minimal_file_takes_defaults(tmp_path: Path, aircraft_dir: Path) -> None
     text = (DATA / "minimal.yaml").read_text().replace("aircraft: ucav", "aircraft: ucav_test")
     s = load_scenario(write(tmp_path, text, "minimal.yaml"))
     assert s.name == "minimal"  # the file's stem
-    assert s.dt_s == 0.001 and s.turbulence == "none" and s.damage == () and s.detector == {}
+    assert s.dt_s == 0.001 and s.turbulence == "none" and s.damage == ()
+    assert s.detector == DetectorConfig()
     assert s.seed == 0
     assert s.output.rate_hz is None and s.output_rate_hz == 200.0
     assert s.initial.heading_deg == 0.0
@@ -327,6 +329,42 @@ def test_sensor_block_checked_by_the_sensor_config(
     assert paths(problems_of(tmp_path, base)) == ["sensors.seed"]
     base["sensors"] = {"seed": 1, "anything": {"goes": True}}
     assert problems_of(tmp_path, base) != []
+
+
+def test_bad_keys_inside_sensors_and_detector_name_their_full_path(
+    tmp_path: Path, base: dict[str, Any]
+) -> None:
+    base["sensors"] = {"seed": 1, "current": {"adc_bits": 40, "noise_v_rms": "1e-3"},
+                       "air_data": {"alpha_nois_deg": 0.1}, "sample_period_s": -1.0}
+    base["detector"] = {"metod": "paper", "window_s": 20.0, "filter_order": 3,
+                        "model_error": {"hinge_scale": 0.1}}
+    problems = {p.path: p.message for p in problems_of(tmp_path, base)}
+    assert problems == {
+        "sensors.current.adc_bits": "must be between 1 and 31 (got 40)",
+        "sensors.current.noise_v_rms":
+            "must be a number (got '1e-3'; in YAML write exponents with a dot, e.g. 1.0e-3)",
+        "sensors.air_data.alpha_nois_deg": "unknown key; did you mean 'alpha_noise_deg'?",
+        "sensors.sample_period_s": "must be > 0 s (got -1)",
+        "detector.metod": "unknown key; did you mean 'method'?",
+        "detector.window_s": "must be between 0.01 and 10 s (got 20)",
+        "detector.filter_order": "must be one of: 2, 4 (got 3)",
+        "detector.model_error.hinge_scale": "must be between 0.2 and 5 (got 0.1)",
+    }
+
+
+def test_sensors_and_detector_blocks_are_typed_with_defaults(
+    tmp_path: Path, base: dict[str, Any]
+) -> None:
+    from ucav_jsb.config.sensors import SensorConfig
+
+    base["sensors"] = {"seed": 7, "current": {"noise_v_rms": 0.002}}
+    base["detector"] = {"window_s": 0.3}
+    s = load_scenario(write(tmp_path, base))
+    assert s.seed == 7 and s.sensors.current.noise_v_rms == 0.002
+    assert s.sensors.position == SensorConfig().position
+    assert s.detector.window_s == 0.3 and s.detector == DetectorConfig(window_s=0.3)
+    again = scenario_from_dict(s.to_dict(), s.base_dir)
+    assert again.sensors == s.sensors and again.detector == s.detector
 
 
 def test_duplicate_damage_events_are_ambiguous(tmp_path: Path, base: dict[str, Any]) -> None:

@@ -16,15 +16,17 @@ import time
 import numpy as np
 import pytest
 
+from ucav_jsb.config.sensors import (
+    AirDataConfig,
+    CurrentSensorConfig,
+    PositionSensorConfig,
+    SensorConfig,
+)
 from ucav_jsb.sim.sensors import (
     DEFAULT_TRAVEL_RAD,
     FLIGHT_STATE_FIELDS,
     NOISE_BLOCK_SAMPLES,
-    AirDataConfig,
-    CurrentSensorConfig,
-    PositionSensorConfig,
     Sample,
-    SensorConfig,
     SensorSuite,
     adc_quantise,
     lsb_v,
@@ -45,7 +47,8 @@ def _noise_free() -> SensorConfig:
     return SensorConfig(
         current=CurrentSensorConfig(noise_v_rms=0.0),
         position=PositionSensorConfig(noise_deg_rms=0.0),
-        air_data=AirDataConfig(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        air_data=AirDataConfig(alpha_noise_deg=0.0, beta_noise_deg=0.0, attitude_noise_deg=0.0,
+                               rate_noise_dps=0.0, airspeed_noise_mps=0.0, altitude_noise_m=0.0),
     )
 
 
@@ -259,7 +262,7 @@ def test_suite_rejects_bad_construction() -> None:
 
 
 def test_from_mapping_builds_nested_config() -> None:
-    cfg = SensorConfig.from_mapping(
+    cfg = SensorConfig.model_validate(
         {
             "seed": 1,
             "sample_period_s": 0.002,
@@ -271,12 +274,12 @@ def test_from_mapping_builds_nested_config() -> None:
     assert cfg.current == CurrentSensorConfig(noise_v_rms=0.002)
     assert cfg.position == PositionSensorConfig()
     assert cfg.air_data.alpha_noise_deg == 0.1 and cfg.air_data.beta_noise_deg == 0.033
-    assert SensorConfig.from_mapping({}) == SensorConfig()
+    assert SensorConfig.model_validate({}) == SensorConfig()
 
 
 def test_from_mapping_lists_every_unknown_key() -> None:
     with pytest.raises(ValueError) as exc:
-        SensorConfig.from_mapping(
+        SensorConfig.model_validate(
             {
                 "seedd": 1,
                 "rate": 2,
@@ -293,7 +296,7 @@ def test_from_mapping_lists_every_unknown_key() -> None:
 
 def test_from_mapping_lists_every_bad_value() -> None:
     with pytest.raises(ValueError) as exc:
-        SensorConfig.from_mapping(
+        SensorConfig.model_validate(
             {
                 "seed": -1,
                 "sample_period_s": 0,
@@ -313,7 +316,7 @@ def test_from_mapping_lists_every_bad_value() -> None:
     ):
         assert key in msg
     with pytest.raises(ValueError, match="current must be a mapping"):
-        SensorConfig.from_mapping({"current": 3})
+        SensorConfig.model_validate({"current": 3})
 
 
 # --- speed (excluded from the default run) ------------------------------------------------

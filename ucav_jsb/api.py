@@ -32,9 +32,9 @@ class _RunDetector:
 def detector_factory_for(scenario: Scenario):
     """The detector the scenario asks for (None for `detector: {method: none}`): a factory the
     lockstep calls with (scenario, sensor_config, dt_s)."""
-    from .detector import DetectorConfig, FailureDetector, OnboardModel
+    from .detector import FailureDetector, OnboardModel
 
-    cfg = DetectorConfig.from_mapping(dict(scenario.detector))
+    cfg = scenario.detector
     if cfg.method == "none":
         return None
 

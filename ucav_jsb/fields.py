@@ -7,11 +7,14 @@ the simulation or configuration side.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Annotated, Any
 
 from pydantic import (BaseModel, BeforeValidator, ConfigDict, GetCoreSchemaHandler,
-                      GetJsonSchemaHandler)
+                      GetJsonSchemaHandler, ValidationInfo)
 from pydantic.json_schema import JsonSchemaValue
 from pydantic_core import CoreSchema, PydanticCustomError, core_schema
 
@@ -35,6 +38,36 @@ def _reject_bool(v: Any) -> Any:
     return v
 
 
+def _plain_number(v: Any) -> Any:
+    # The hardware parameter blocks (sensors, actuators, detector) always asked for a plain
+    # number: text there is rejected, with the fix for YAML 1.1's dotless exponents.
+    _reject_bool(v)
+    if isinstance(v, str):
+        hint = ""
+        try:
+            float(v)
+        except ValueError:
+            pass
+        else:
+            hint = ("; in YAML write exponents with a dot, e.g. 1.0e-3" if "e" in v.lower()
+                    else "; write it without quotes")
+        raise PydanticCustomError(
+            "number_type", "must be a number (got {got}{hint})", {"got": repr(v), "hint": hint}
+        )
+    return v
+
+
+def _mapping_block(v: Any, info: ValidationInfo) -> Any:
+    # Name the block in pydantic's own message too, for callers reading a raw ValidationError;
+    # the Problem translation replaces the message by its standard words for 'dict_type'.
+    if v is None or isinstance(v, Mapping | BaseModel):
+        return v
+    raise PydanticCustomError(
+        "dict_type", "{field} must be a mapping (got {got})",
+        {"field": info.field_name or "value", "got": type(v).__name__},
+    )
+
+
 @dataclass(frozen=True, slots=True)
 class _Range:
     """Annotation for a bounded float: one readable message naming both bounds, and the bounds
@@ -45,6 +78,7 @@ class _Range:
     lo_open: bool = False
     hi_open: bool = False
     unit: str = ""
+    text: str = ""  # replaces the generated wording, e.g. "a non-negative integer"
 
     def _ok(self, x: float) -> bool:
         if self.lo is not None and (x <= self.lo if self.lo_open else x < self.lo):
@@ -52,6 +86,8 @@ class _Range:
         return not (self.hi is not None and (x >= self.hi if self.hi_open else x > self.hi))
 
     def describe(self) -> str:
+        if self.text:
+            return self.text
         u = f" {self.unit}" if self.unit else ""
         if self.lo is not None and self.hi is not None and not (self.lo_open or self.hi_open):
             return f"between {_fmt(self.lo)} and {_fmt(self.hi)}{u}"
@@ -86,12 +122,33 @@ class _Range:
 
 
 Real = Annotated[float, BeforeValidator(_reject_bool)]
-"""Any finite number (finiteness comes from ``allow_inf_nan=False`` on every model)."""
+"""Any finite number (finiteness comes from ``allow_inf_nan=False`` on every model). Text that
+reads as a number counts: the scenario's own keys always accepted PyYAML's dotless '1e-3'."""
 NonNegative = Annotated[float, BeforeValidator(_reject_bool), _Range(lo=0.0, unit="s")]
 Positive = Annotated[float, BeforeValidator(_reject_bool), _Range(lo=0.0, lo_open=True, unit="s")]
+
+Quantity = Annotated[float, BeforeValidator(_plain_number)]
+"""A finite hardware or detector parameter: a plain number, text rejected. Bound it with
+``Annotated[Quantity, _Range(...)]``."""
+Integer = Annotated[int, BeforeValidator(_plain_number)]
+"""A whole number (2.0 counts, 2.5 and text do not). Bound it with ``_Range`` too."""
+Seed = Annotated[Integer, _Range(lo=0, text="a non-negative integer")]
+"""A numpy SeedSequence entropy value."""
+
+Block = BeforeValidator(_mapping_block)
+"""Annotation for a nested settings block: ``Annotated[SubModel, Block]``."""
 
 
 class StrictModel(BaseModel):
     # Unknown keys are errors (with did-you-mean), inf/nan are not numbers, values are frozen.
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
+
+
+def require_positive(name: str, value: Any) -> float:
+    """A call argument (not a settings field) that must be a finite number > 0, as float."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+        math.isfinite(value) and value > 0
+    ):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)

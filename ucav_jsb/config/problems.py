@@ -130,6 +130,14 @@ def _walk(root: Any, loc: Sequence[str | int]) -> tuple[list[str | int], Any, An
     return shown, tp, parent, tags
 
 
+def _field_description(model: Any, key: Any) -> str | None:
+    model = _unwrap(model)
+    if isinstance(model, type) and issubclass(model, BaseModel) and isinstance(key, str):
+        field = model.model_fields.get(key)
+        return field.description if field is not None else None
+    return None
+
+
 def _message(err: Mapping[str, Any], leaf: Any, parent: Any, tags: list[str]) -> str:
     kind = err["type"]
     got = err.get("input")
@@ -137,7 +145,10 @@ def _message(err: Mapping[str, Any], leaf: Any, parent: Any, tags: list[str]) ->
     if kind == "missing":
         # union tags other than the number and the catch-all branch name a profile kind
         profile = [t for t in tags if t not in ("number", "invalid")]
-        return f"required for a {profile[-1]!r} profile" if profile else "required"
+        if profile:
+            return f"required for a {profile[-1]!r} profile"
+        what = _field_description(parent, loc[-1]) if loc else None
+        return f"required: {what[0].lower()}{what[1:].rstrip('.')}" if what else "required"
     if kind == "extra_forbidden":
         parent_model = _unwrap(parent)
         allowed = (
@@ -157,7 +168,7 @@ def _message(err: Mapping[str, Any], leaf: Any, parent: Any, tags: list[str]) ->
         if guess:
             return f"unknown {field} {_describe(got)}; did you mean {guess!r}? (one of: {listing})"
         return f"must be one of: {listing} (got {_describe(got)})"
-    if kind in ("float_type", "float_parsing", "number_type"):
+    if kind in ("float_type", "float_parsing"):
         return f"must be a number (got {_describe(got)})"
     if kind in ("int_type", "int_parsing", "int_from_float"):
         return f"must be an integer (got {_describe(got)})"
@@ -169,7 +180,7 @@ def _message(err: Mapping[str, Any], leaf: Any, parent: Any, tags: list[str]) ->
         return f"must be a list (got {_describe(got)})"
     if kind == "string_type":
         return f"must be a string (got {_describe(got)})"
-    if kind == "string_too_short":
+    if kind in ("string_too_short", "too_short"):
         return "must not be empty"
     # Our own PydanticCustomErrors already read well; anything else: pydantic's words, tidied.
     msg = str(err["msg"])

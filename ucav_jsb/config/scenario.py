@@ -10,10 +10,12 @@ Validation has two layers, both feeding the same list:
 
 1. pydantic models (``extra='forbid'``) check types, ranges and unknown keys per field; their
    errors are rewritten into our paths and plain messages (with did-you-mean suggestions).
-2. Cross-field checks (damage inside the run, output rate dividing the step rate, the aircraft
-   folder existing, the sensor block) run on the raw mapping, so they still report when some
-   unrelated field failed layer 1. A check is skipped when a value it needs already failed,
-   so one mistake is reported once.
+2. Cross-field checks (damage inside the run, output rate dividing the step rate, the sensor
+   sampling landing on steps, the aircraft folder existing) run on the raw mapping, so they
+   still report when some unrelated field failed layer 1. A check is skipped when a value it
+   needs already failed, so one mistake is reported once. The sensors, detector and
+   actuators blocks are pydantic models too (``config.sensors``, ``detector.config``,
+   ``config.actuators``): one translation of their errors, ``problems_from_validation_error``.
 
 The sweep feature edits a scenario's plain-dict form (``Scenario.to_dict``) with
 ``set_dotted`` and re-validates it with ``scenario_from_dict``.
@@ -40,6 +42,7 @@ from pydantic import (
 from pydantic.json_schema import SkipJsonSchema
 from pydantic_core import PydanticCustomError
 
+from ucav_jsb.detector.config import DetectorConfig
 from ucav_jsb.fields import NonNegative, Positive, Real, _Range
 from ucav_jsb.fields import StrictModel as _Model
 from ucav_jsb.fields import fmt_number as _fmt
@@ -48,6 +51,7 @@ from ucav_jsb.surfaces import SURFACES
 
 from .problems import (FILE_PATH, Problem, ScenarioError, _describe, _did_you_mean,
                        problems_from_validation_error)
+from .sensors import SensorConfig
 from .yamlfile import read_yaml as _read_yaml
 
 COMMAND_CHANNELS: tuple[str, ...] = ("pitch_deg", "roll_deg", "heading_deg", "airspeed_mps")
@@ -70,8 +74,8 @@ _WHOLE_TOL = 1e-9
 class ConstantSpec(_Model):
     """A constant setpoint (writing just the number means the same)."""
 
-    kind: Literal["constant"]
-    value: Real
+    kind: Literal["constant"] = Field(description="Profile kind.")
+    value: Real = Field(description="The setpoint [deg or m/s, as the channel].")
 
     def build(self) -> profiles.Profile:
         return profiles.Constant(self.value)
@@ -80,10 +84,10 @@ class ConstantSpec(_Model):
 class StepSpec(_Model):
     """``initial`` before ``at_s``, ``value`` from ``at_s`` on."""
 
-    kind: Literal["step"]
-    value: Real
-    at_s: NonNegative
-    initial: Real = 0.0
+    kind: Literal["step"] = Field(description="Profile kind.")
+    value: Real = Field(description="Setpoint from at_s on [deg or m/s, as the channel].")
+    at_s: NonNegative = Field(description="Time of the step [s].")
+    initial: Real = Field(0.0, description="Setpoint before at_s [deg or m/s, as the channel].")
 
     def build(self) -> profiles.Profile:
         return profiles.Step(self.value, self.at_s, self.initial)
@@ -93,11 +97,13 @@ class SquareSpec(_Model):
     """``offset`` before ``start_s``; then offset+amplitude for half a period, offset-amplitude
     for the other half, repeating."""
 
-    kind: Literal["square"]
-    amplitude: Real
-    period_s: Positive
-    offset: Real = 0.0
-    start_s: NonNegative = 0.0
+    kind: Literal["square"] = Field(description="Profile kind.")
+    amplitude: Real = Field(description="Half the peak-to-peak swing [deg or m/s, as the channel].")
+    period_s: Positive = Field(description="Period [s].")
+    offset: Real = Field(
+        0.0, description="Centre value, and the value before start_s [deg or m/s, as the channel]."
+    )
+    start_s: NonNegative = Field(0.0, description="Start of the first period [s].")
 
     def build(self) -> profiles.Profile:
         return profiles.Square(self.amplitude, self.period_s, self.offset, self.start_s)
@@ -106,11 +112,13 @@ class SquareSpec(_Model):
 class SineSpec(_Model):
     """``offset`` before ``start_s``; then offset + amplitude*sin(2*pi*(t-start_s)/period_s)."""
 
-    kind: Literal["sine"]
-    amplitude: Real
-    period_s: Positive
-    offset: Real = 0.0
-    start_s: NonNegative = 0.0
+    kind: Literal["sine"] = Field(description="Profile kind.")
+    amplitude: Real = Field(description="Amplitude [deg or m/s, as the channel].")
+    period_s: Positive = Field(description="Period [s].")
+    offset: Real = Field(
+        0.0, description="Centre value, and the value before start_s [deg or m/s, as the channel]."
+    )
+    start_s: NonNegative = Field(0.0, description="Start of the first period [s].")
 
     def build(self) -> profiles.Profile:
         return profiles.Sine(self.amplitude, self.period_s, self.offset, self.start_s)
@@ -120,11 +128,11 @@ class DoubletSpec(_Model):
     """offset+amplitude for ``width_s`` from ``at_s``, then offset-amplitude for ``width_s``,
     ``offset`` otherwise."""
 
-    kind: Literal["doublet"]
-    amplitude: Real
-    at_s: NonNegative
-    width_s: Positive
-    offset: Real = 0.0
+    kind: Literal["doublet"] = Field(description="Profile kind.")
+    amplitude: Real = Field(description="Swing each side of offset [deg or m/s, as the channel].")
+    at_s: NonNegative = Field(description="Start of the first pulse [s].")
+    width_s: Positive = Field(description="Width of each of the two pulses [s].")
+    offset: Real = Field(0.0, description="Value outside the pulses [deg or m/s, as the channel].")
 
     def build(self) -> profiles.Profile:
         return profiles.Doublet(self.amplitude, self.at_s, self.width_s, self.offset)
@@ -224,14 +232,14 @@ class Commands(_Model):
     """Setpoints for the flight-control law, in degrees (attitudes, heading) and m/s."""
 
     pitch_deg: Command | None = Field(
-        None, description="Pitch attitude, |value| <= 30 deg. Omitted: hold the trimmed pitch."
+        None, description="Pitch attitude [deg], |value| <= 30. Omitted: hold the trimmed pitch."
     )
-    roll_deg: Command = Field(0.0, description="Bank angle, |value| <= 60 deg. Default 0.")
+    roll_deg: Command = Field(0.0, description="Bank angle [deg], |value| <= 60. Default 0.")
     heading_deg: Command | None = Field(
-        None, description="Heading. Omitted: hold initial.heading_deg."
+        None, description="Heading [deg]. Omitted: hold initial.heading_deg."
     )
     airspeed_mps: Command | None = Field(
-        None, description="Airspeed, 60..320 m/s. Omitted: hold initial.airspeed_mps."
+        None, description="Airspeed [m/s], 60..320. Omitted: hold initial.airspeed_mps."
     )
 
     @field_validator("pitch_deg")
@@ -258,19 +266,29 @@ class Commands(_Model):
 class Initial(_Model):
     """The state the airframe is trimmed at, t = 0."""
 
-    altitude_m: Annotated[Real, _Range(100.0, 15000.0, unit="m")]
-    airspeed_mps: Annotated[Real, _AIRSPEED_RANGE]
-    heading_deg: Annotated[Real, _Range(-180.0, 360.0, unit="deg")] = 0.0
+    altitude_m: Annotated[Real, _Range(100.0, 15000.0, unit="m")] = Field(
+        description="Altitude above sea level [m]."
+    )
+    airspeed_mps: Annotated[Real, _AIRSPEED_RANGE] = Field(description="True airspeed [m/s].")
+    heading_deg: Annotated[Real, _Range(-180.0, 360.0, unit="deg")] = Field(
+        0.0, description="Heading [deg]."
+    )
 
 
 class DamageEvent(_Model):
     """From ``at_s`` on, ``surface`` has lost the fraction ``failure_rate`` of its
     effectiveness (0 healthy, 1 gone)."""
 
-    at_s: Annotated[Real, _Range(lo=0.0, unit="s")]
+    at_s: Annotated[Real, _Range(lo=0.0, unit="s")] = Field(
+        description="Time the damage happens; inside the run [s]."
+    )
     # Literal over the shared tuple: the JSON Schema lists the names, errors get did-you-mean.
-    surface: Literal[SURFACES]  # type: ignore[valid-type]
-    failure_rate: Annotated[Real, _Range(0.0, 1.0)]
+    surface: Literal[SURFACES] = Field(  # type: ignore[valid-type]
+        description="The damaged surface."
+    )
+    failure_rate: Annotated[Real, _Range(0.0, 1.0)] = Field(
+        description="Fraction of the surface's effectiveness lost: 0 healthy, 1 gone [-]."
+    )
 
 
 class OutputSpec(_Model):
@@ -278,7 +296,7 @@ class OutputSpec(_Model):
 
     rate_hz: Annotated[Real, _Range(lo=0.0, lo_open=True, unit="Hz")] | None = Field(
         None,
-        description="Time-history rate; must divide 1/dt_s exactly. "
+        description="Time-history rate [Hz]; must divide 1/dt_s exactly. "
         "Default: the fastest rate <= 200 Hz that does.",
     )
 
@@ -309,23 +327,35 @@ class Scenario(_Model):
         "relative to this file) to a folder holding <folder-name>.xml.",
         min_length=1,
     )
-    duration_s: Annotated[Real, _Range(0.0, 3600.0, lo_open=True, unit="s")]
-    dt_s: Annotated[Real, _Range(1e-4, 0.01, unit="s")] = Field(
-        DEFAULT_DT_S, description="Lockstep step."
+    duration_s: Annotated[Real, _Range(0.0, 3600.0, lo_open=True, unit="s")] = Field(
+        description="Flight time, a whole number of dt_s [s]."
     )
-    initial: Initial
-    commands: Commands = Field(default_factory=Commands)  # type: ignore[arg-type]
+    dt_s: Annotated[Real, _Range(1e-4, 0.01, unit="s")] = Field(
+        DEFAULT_DT_S, description="Lockstep step [s]."
+    )
+    initial: Initial = Field(description="The trimmed state at t = 0.")
+    commands: Commands = Field(
+        default_factory=Commands,  # type: ignore[arg-type]
+        description="Setpoints for the flight-control law.",
+    )
     damage: tuple[DamageEvent, ...] = Field(
         (), description="Each event sets that surface's failure rate from at_s on."
     )
-    sensors: dict[str, Any] = Field(
-        default_factory=lambda: {"seed": 0},
-        description="Sensor configuration (ucav_jsb.sim.sensors.SensorConfig.from_mapping); "
-        "'seed' seeds every random draw.",
+    sensors: SensorConfig = Field(
+        default_factory=SensorConfig,  # type: ignore[arg-type]
+        description="The rig's sensors; 'seed' seeds every random draw.",
     )
-    turbulence: Literal["none", "light", "moderate", "severe"] = "none"
-    output: OutputSpec = Field(default_factory=OutputSpec)  # type: ignore[arg-type]
-    detector: dict[str, Any] = Field(default_factory=dict, description="Detector settings.")
+    turbulence: Literal[TURBULENCE_LEVELS] = Field(  # type: ignore[valid-type]
+        "none", description="JSBSim turbulence level."
+    )
+    output: OutputSpec = Field(
+        default_factory=OutputSpec,  # type: ignore[arg-type]
+        description="What the run records, and how often.",
+    )
+    detector: DetectorConfig = Field(
+        default_factory=DetectorConfig,  # type: ignore[arg-type]
+        description="The failure detector's settings.",
+    )
 
     _source_path: Path | None = PrivateAttr(default=None)
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
@@ -371,7 +401,7 @@ class Scenario(_Model):
     @property
     def seed(self) -> int:
         """The scenario seed (``sensors.seed``, default 0)."""
-        return int(self.sensors.get("seed", 0))
+        return self.sensors.seed
 
     def command_profiles(self) -> dict[str, profiles.Profile | None]:
         """Setpoint profiles per channel (``COMMAND_CHANNELS``), defaults applied: pitch None
@@ -457,11 +487,6 @@ def resolve_aircraft_dir(name_or_path: str, base_dir: str | Path) -> Path:
     raise FileNotFoundError(
         f"no aircraft {name_or_path!r} in {root} and no such folder next to the scenario{hint}"
     )
-
-
-# --------------------------------------------------------------------------------------------
-# pydantic errors -> Problems
-# --------------------------------------------------------------------------------------------
 
 
 # --------------------------------------------------------------------------------------------
@@ -579,58 +604,24 @@ def _check_aircraft(
         return [Problem("aircraft", str(exc))], None
 
 
-_SENSOR_PROBLEM = re.compile(r"^([A-Za-z_][\w.]*) (must .*)$", re.DOTALL)
-
-
-def _sensor_problems(exc: Exception) -> list[Problem]:
-    """The sensors module's exception as Problems under ``sensors``. It reports strings like
-    'current.adc_bits must be ...' in ``exc.problems``; keep its words, move the key to the
-    path when it leads the message."""
-    items = getattr(exc, "problems", None)
-    if not isinstance(items, list) or not items:
-        items = [str(exc)]
-    out = []
-    for item in items:
-        path, message = getattr(item, "path", None), getattr(item, "message", None)
-        if isinstance(path, str) and isinstance(message, str):
-            out.append(Problem(f"sensors.{path}" if path else "sensors", message))
-            continue
-        m = _SENSOR_PROBLEM.match(str(item))
-        if m:
-            out.append(Problem(f"sensors.{m.group(1)}", m.group(2)))
-        else:
-            out.append(Problem("sensors", str(item)))
-    return out
-
-
 def _check_sensors(data: Mapping[str, Any], bad: set[str]) -> list[Problem]:
-    sensors = data.get("sensors", {"seed": 0})
-    if "sensors" in bad or not isinstance(sensors, Mapping):
-        return []
-    from ucav_jsb.sim.sensors import SensorConfig
-
-    problems: list[Problem] = []
-    try:
-        SensorConfig.from_mapping(dict(sensors))
-    except ValidationError as exc:
-        problems += problems_from_validation_error(exc, root=None, prefix=("sensors",))
-    except (ValueError, TypeError, KeyError) as exc:
-        problems += _sensor_problems(exc)
     # Sampling slower than the lockstep must still land on steps.
+    sensors = data.get("sensors")
+    if not isinstance(sensors, Mapping) or "sensors.sample_period_s" in bad:
+        return []
     period = _number(sensors.get("sample_period_s"))
     dt = _usable(data, "dt_s", bad, DEFAULT_DT_S)
-    already = any(p.path == "sensors.sample_period_s" for p in problems)
-    if period is not None and period > 0 and dt is not None and not already:
-        n = _whole(period / dt)
-        if n is None or n < 1:
-            problems.append(
-                Problem(
-                    "sensors.sample_period_s",
-                    f"must be a whole number (>= 1) of dt_s = {_fmt(dt)} steps "
-                    f"(got {_fmt(period)})",
-                )
+    if period is None or dt is None:
+        return []
+    n = _whole(period / dt)
+    if n is None or n < 1:
+        return [
+            Problem(
+                "sensors.sample_period_s",
+                f"must be a whole number (>= 1) of dt_s = {_fmt(dt)} steps (got {_fmt(period)})",
             )
-    return problems
+        ]
+    return []
 
 
 # --------------------------------------------------------------------------------------------
@@ -690,7 +681,6 @@ def scenario_from_dict(
     problems += _check_timing(data, bad)
     problems += _check_damage(data, bad)
     problems += _check_sensors(data, bad)
-    problems += _check_detector(data, bad)
     aircraft_problems, aircraft_dir = _check_aircraft(data, bad, base)
     problems += aircraft_problems
 
@@ -700,21 +690,6 @@ def scenario_from_dict(
     model._base_dir = base
     model._aircraft_dir = aircraft_dir
     return model
-
-
-def _check_detector(data: Mapping[str, Any], bad: set[str]) -> list[Problem]:
-    """The detector block, checked by the detector's own config (every problem named)."""
-    det = data.get("detector", {})
-    if "detector" in bad or not isinstance(det, Mapping):
-        return []
-    from ucav_jsb.detector.config import DetectorConfig, DetectorConfigError
-
-    try:
-        DetectorConfig.from_mapping(dict(det))
-    except DetectorConfigError as exc:
-        return [Problem(f"detector.{k}", m) for k, m in exc.problems]
-    return []
-
 
 
 def load_scenario(path: str | Path) -> Scenario:

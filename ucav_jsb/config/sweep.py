@@ -16,16 +16,101 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import ConfigDict, Field, ValidationError, WithJsonSchema
+
+from ucav_jsb.fields import Block, Integer, Seed, StrictModel, _Range
 
 from .dotted import set_dotted
-from .problems import FILE_PATH, Problem, ScenarioError
-from .scenario import scenario_from_dict
+from .problems import FILE_PATH, Problem, ScenarioError, problems_from_validation_error
+from .scenario import scenario_from_dict, scenario_json_schema
 from .yamlfile import read_yaml as _read_yaml
 
-SWEEP_KEYS = ("base", "grid", "monte_carlo", "name")
+
+
+class MonteCarlo(StrictModel):
+    """Repeats of every grid point, each with its own seed drawn from ``seed``."""
+
+    runs: Annotated[Integer, _Range(1, 100000)] = Field(
+        1, description="Repeats of every grid point [-]."
+    )
+    seed: Seed = Field(0, description="Root seed the case seeds are drawn from [-].")
+
+
+# The base scenario is validated per case (after the grid values are set), not here; the
+# schema still shows its keys: sweep_json_schema points this branch at the scenario schema.
+_INLINE_BASE = {"type": "object", "title": "inline scenario"}
+_InlineBase = Annotated[dict[str, Any], WithJsonSchema(_INLINE_BASE)]
+_DOTTED_KEY = r"^[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])*)*$"
+_Grid = Annotated[
+    dict[str, Annotated[list[Any], Field(min_length=1)]],
+    WithJsonSchema({
+        "type": "object",
+        "description": "Dotted scenario keys (e.g. damage[0].failure_rate), each with the "
+        "non-empty list of values it takes; the cases are their cartesian product.",
+        "patternProperties": {_DOTTED_KEY: {
+            "type": "array", "minItems": 1, "description": "The values this key takes.",
+            "items": {"description": "A value of that scenario key (its type and unit)."},
+        }},
+        "additionalProperties": False,
+    }),
+]
+
+
+class SweepFile(StrictModel):
+    """A sweep file: a base scenario, a grid of dotted keys, Monte Carlo repeats."""
+
+    model_config = ConfigDict(title="ucav-jsb sweep")
+
+    base: str | _InlineBase = Field(
+        description="A scenario file (relative to this file) or an inline scenario mapping."
+    )
+    grid: _Grid = Field(default_factory=dict)
+    monte_carlo: Annotated[MonteCarlo, Block] = Field(
+        default_factory=MonteCarlo,  # type: ignore[arg-type]
+        description="Repeats and the root seed.",
+    )
+    name: str | None = Field(
+        None, description="Names the cases (NAME-00000, ...). Default: the file's stem.",
+        min_length=1,
+    )
+
+
+def _usable_part(data: Mapping[str, Any], err: ValidationError) -> SweepFile | None:
+    """The sweep file with every top-level key (or grid entry) that failed left out, so the
+    cases can still be built and checked; None if nothing usable is left (no base)."""
+    if not isinstance(data, Mapping):
+        return None
+    kept: dict[str, Any] = dict(data)
+    grid = dict(kept["grid"]) if isinstance(kept.get("grid"), Mapping) else None
+    for e in err.errors():
+        loc = e["loc"]
+        if not loc:
+            return None
+        if loc[0] == "grid" and grid is not None and len(loc) > 1:
+            grid.pop(loc[1], None)
+        else:
+            kept.pop(loc[0], None)
+    if grid is not None and "grid" in kept:
+        kept["grid"] = grid
+    try:
+        return SweepFile.model_validate(kept)
+    except ValidationError:
+        return None
+
+
+def sweep_json_schema() -> dict[str, Any]:
+    """JSON Schema of the sweep file; its inline base is the scenario schema."""
+    schema = SweepFile.model_json_schema()
+    base = schema["properties"]["base"]
+    base["anyOf"] = [{"$ref": "#/$defs/Scenario"} if b == _INLINE_BASE else b
+                     for b in base["anyOf"]]
+    scenario = scenario_json_schema()
+    scenario.pop("$schema")
+    defs = {**scenario.pop("$defs", {}), **schema.get("$defs", {}), "Scenario": scenario}
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema, "$defs": defs}
 
 
 class SweepError(Exception):
@@ -91,22 +176,17 @@ def load_sweep(path: Path) -> Sweep:
 def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str = "sweep",
                     source: Path | None = None, problems: list[Problem] | None = None
                     ) -> Sweep:
-    import difflib
-
     problems = list(problems or [])
-    for k in data:
-        if k not in SWEEP_KEYS:
-            hint = difflib.get_close_matches(str(k), SWEEP_KEYS, n=1)
-            problems.append(Problem(str(k), "unknown key" + (f"; did you mean '{hint[0]}'?"
-                                                             if hint else "")))
+    try:
+        spec: SweepFile | None = SweepFile.model_validate(data)
+    except ValidationError as exc:
+        problems += problems_from_validation_error(exc, SweepFile)
+        spec = _usable_part(data, exc)
     base_dir = Path(base_dir)
-    base = data.get("base")
     base_dict: dict[str, Any] | None = None
     scen_dir = base_dir
-    if base is None:
-        problems.append(Problem("base", "required: a scenario file (relative to this file) "
-                                "or an inline scenario mapping"))
-    elif isinstance(base, str):
+    base = spec.base if spec is not None else None
+    if isinstance(base, str):
         bp = (base_dir / base) if not Path(base).is_absolute() else Path(base)
         try:
             base_dict, extra = _read_yaml(bp)
@@ -117,47 +197,19 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
             base_dict.setdefault("name", bp.stem)
         except ScenarioError as exc:
             problems += [Problem("base", f"{base}: {p.message}") for p in exc.problems]
-    elif isinstance(base, Mapping):
+    elif base is not None:
         base_dict = copy.deepcopy(dict(base))
-    else:
-        problems.append(Problem("base", "must be a scenario file path or a mapping"))
 
-    grid = data.get("grid", {}) or {}
-    keys: list[str] = []
-    axes: list[list[Any]] = []
-    if not isinstance(grid, Mapping):
-        problems.append(Problem("grid", "must be a mapping of dotted keys to lists of values"))
-        grid = {}
-    for k, vals in grid.items():
-        if not isinstance(vals, list) or not vals:
-            problems.append(Problem(f"grid.{k}", "must be a non-empty list of values"))
-            continue
-        keys.append(str(k))
-        axes.append(vals)
+    grid = spec.grid if spec is not None else {}
+    keys = [str(k) for k in grid]
+    axes = [list(v) for v in grid.values()]
+    mc = spec.monte_carlo if spec is not None else MonteCarlo()
+    runs, root_seed = mc.runs, mc.seed
 
-    mc = data.get("monte_carlo", {}) or {}
-    runs, root_seed = 1, 0
-    if not isinstance(mc, Mapping):
-        problems.append(Problem("monte_carlo", "must be a mapping {runs, seed}"))
-        mc = {}
-    for k in mc:
-        if k not in ("runs", "seed"):
-            problems.append(Problem(f"monte_carlo.{k}", "unknown key (expected runs, seed)"))
-    r = mc.get("runs", 1)
-    if not isinstance(r, int) or isinstance(r, bool) or not 1 <= r <= 100000:
-        problems.append(Problem("monte_carlo.runs", f"must be an integer >= 1 (got {r!r})"))
-    else:
-        runs = r
-    s = mc.get("seed", 0)
-    if not isinstance(s, int) or isinstance(s, bool) or s < 0:
-        problems.append(Problem("monte_carlo.seed", f"must be an integer >= 0 (got {s!r})"))
-    else:
-        root_seed = s
-
-    name = str(data.get("name") or name_default)
+    name = (spec.name if spec is not None else None) or name_default
     cases: list[Case] = []
     # Cases are built (and validated) even when the sweep file has other problems, so one
-    # pass reports everything; bad top-level values fall back to one run for this.
+    # pass reports everything; bad top-level values fall back to their defaults for this.
     if base_dict is not None:
         seen: dict[tuple[str, str], int] = {}
         index = 0

@@ -7,10 +7,10 @@ actuator physics, no sensors, no scoring); tests check that."""
 
 from __future__ import annotations
 
-from .config import DetectorConfig, DetectorConfigError, ModelError
+from .config import DetectorConfig, ModelError
 from .estimator import FailureDetector
 from .isa import isa, isa_density
 from .model import OnboardModel
 
-__all__ = ["DetectorConfig", "DetectorConfigError", "ModelError", "FailureDetector",
+__all__ = ["DetectorConfig", "ModelError", "FailureDetector",
            "OnboardModel", "isa", "isa_density"]

@@ -14,7 +14,6 @@ Rules (documented in the README):
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -100,5 +99,4 @@ def score_run(result, outputs, config) -> None:
     result.extra["detector_outputs"] = [
         {"time_s": t, "surface": SURFACES[i], "failure_est": v, "grade": round(g, 10)}
         for t, i, v, g in outputs]
-    result.extra["detector"] = {k: (asdict(v) if hasattr(v, "__dataclass_fields__") else v)
-                                for k, v in asdict(config).items()}
+    result.extra["detector"] = config.model_dump(mode="json")

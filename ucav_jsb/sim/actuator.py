@@ -45,18 +45,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, fields
 
 import numpy as np
-from numba import njit
 import scipy.linalg
+from numba import njit
+from pydantic import ValidationError
 
+from ucav_jsb.config.actuators import ActuatorParams, ActuatorsFile, MotorConstants
+from ucav_jsb.config.problems import problems_from_validation_error
+from ucav_jsb.fields import require_positive
 from ucav_jsb.surfaces import SURFACES
 from ucav_jsb.units import DEG
 
 __all__ = [
     "ActuatorBank",
-    "ActuatorParams",
+    "ActuatorParams",  # defined with the other settings models, in ucav_jsb.config.actuators
     "MotorConstants",
     "closed_loop_bandwidth_hz",
     "closed_loop_state_space",
@@ -65,139 +68,6 @@ __all__ = [
     "step_response_metrics",
     "suggest_gains",
 ]
-
-
-# ---------------------------------------------------------------------------------------------
-# Parameters
-# ---------------------------------------------------------------------------------------------
-
-def _number_problem(value: object, rule: str) -> str | None:
-    """Why ``value`` breaks ``rule`` ('>0' or '>=0'), or None when it is fine."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return f"must be a number, got {value!r}"
-    if not math.isfinite(value):
-        return f"must be finite, got {value!r}"
-    if rule == ">0" and not value > 0:
-        return f"must be > 0, got {value!r}"
-    if rule == ">=0" and not value >= 0:
-        return f"must be >= 0, got {value!r}"
-    return None
-
-
-def _check_fields(obj: object, rules: Mapping[str, str]) -> list[tuple[str, str]]:
-    problems = []
-    for name, rule in rules.items():
-        why = _number_problem(getattr(obj, name), rule)
-        if why is not None:
-            problems.append((name, why))
-    return problems
-
-
-def _raise_if(problems: list[tuple[str, str]], prefix: str) -> None:
-    if problems:
-        raise ValueError("\n".join(f"{prefix}.{name} {why}" for name, why in problems))
-
-
-def _coerce_floats(obj: object, names: Sequence[str]) -> None:
-    # Frozen dataclass: store ints given by YAML/users as floats so arithmetic stays float.
-    for name in names:
-        object.__setattr__(obj, name, float(getattr(obj, name)))
-
-
-_MOTOR_RULES = {"ce_v_s_per_rad": ">0", "cm_nm_per_a": ">0", "ra_ohm": ">0", "jm_kgm2": ">0"}
-
-
-@dataclass(frozen=True)
-class MotorConstants:
-    """DC torque motor constants, SI. Defaults are the paper's measured rig motor.
-
-    The paper gives C_e and C_m separately and they differ (an ideal SI motor would have them
-    equal); both are used as measured.
-    """
-
-    ce_v_s_per_rad: float = 0.4878
-    cm_nm_per_a: float = 4.6582
-    ra_ohm: float = 13.0
-    jm_kgm2: float = 0.0059
-
-    def __post_init__(self) -> None:
-        problems = _check_fields(self, _MOTOR_RULES)
-        _raise_if(problems, "MotorConstants")
-        _coerce_floats(self, list(_MOTOR_RULES))
-
-
-# Travel beyond a right angle is not a control surface; it is almost certainly a deg/rad slip.
-_MAX_TRAVEL_RAD = 0.5 * math.pi
-
-_PARAM_RULES = {
-    "gear_ratio": ">0",
-    "inductance_h": ">0",
-    "surface_inertia_kgm2": ">=0",
-    "supply_v": ">0",
-    "travel_rad": ">0",
-    "kp_v_per_rad": ">0",
-    "ki_v_per_rad_s": ">=0",
-    "kd_v_s_per_rad": ">=0",
-    "derivative_tau_s": ">0",
-}
-
-
-def _param_problems(obj: ActuatorParams) -> list[tuple[str, str]]:
-    problems = _check_fields(obj, _PARAM_RULES)
-    travel = obj.travel_rad
-    if not any(name == "travel_rad" for name, _ in problems) and travel > _MAX_TRAVEL_RAD:
-        problems.append(("travel_rad", f"must be <= pi/2 rad (a degree value?), got {travel!r}"))
-    return problems
-
-
-@dataclass(frozen=True)
-class ActuatorParams:
-    """One surface's servo: motor, gear, electrical and mechanical load, supply, stops, PID.
-
-    Gains act on the surface deflection error in rad and produce armature volts. ``ki`` may be
-    zero (P-D only, for experiments) but then a constant load leaves a steady-state error.
-    """
-
-    motor: MotorConstants
-    gear_ratio: float
-    inductance_h: float
-    surface_inertia_kgm2: float
-    supply_v: float
-    travel_rad: float
-    kp_v_per_rad: float
-    ki_v_per_rad_s: float
-    kd_v_s_per_rad: float
-    derivative_tau_s: float
-
-    def __post_init__(self) -> None:
-        problems = []
-        if not isinstance(self.motor, MotorConstants):
-            problems.append(("motor", f"must be a MotorConstants, got {self.motor!r}"))
-        problems += _param_problems(self)
-        _raise_if(problems, "ActuatorParams")
-        _coerce_floats(self, list(_PARAM_RULES))
-
-    @property
-    def equivalent_inertia_kgm2(self) -> float:
-        """Inertia seen at the motor shaft: J_m + J_surface / N^2."""
-        return self.motor.jm_kgm2 + self.surface_inertia_kgm2 / self.gear_ratio**2
-
-    @property
-    def stall_torque_nm(self) -> float:
-        """Surface-side torque with the rotor locked at full supply: N C_m U_max / R_a."""
-        m = self.motor
-        return self.gear_ratio * m.cm_nm_per_a * self.supply_v / m.ra_ohm
-
-    @property
-    def no_load_rate_rad_s(self) -> float:
-        """Surface rate at full supply with no load, where back-EMF eats the whole supply."""
-        return self.supply_v / (self.motor.ce_v_s_per_rad * self.gear_ratio)
-
-    @property
-    def mechanical_time_constant_s(self) -> float:
-        """R_a J_eq / (C_e C_m): the motor's speed time constant with the armature shorted."""
-        m = self.motor
-        return m.ra_ohm * self.equivalent_inertia_kgm2 / (m.ce_v_s_per_rad * m.cm_nm_per_a)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -386,9 +256,7 @@ class ActuatorBank:
         for k, p in enumerate(params):
             if not isinstance(p, ActuatorParams):
                 raise TypeError(f"params[{k}] must be an ActuatorParams, got {type(p).__name__}")
-        why = _number_problem(dt_s, ">0")
-        if why is not None:
-            raise ValueError(f"dt_s {why}")
+        require_positive("dt_s", dt_s)
         n = len(params)
         self.params: tuple[ActuatorParams, ...] = tuple(params)
         self.dt_s = float(dt_s)
@@ -543,13 +411,10 @@ def suggest_gains(
     (p = 0.2 w already gives ~17 %). Load errors therefore decay with time constant 1/p
     (~0.3 s); the holding current itself settles with the fast poles.
     """
-    for name, value in (("gear_ratio", gear_ratio), ("inductance_h", inductance_h)):
-        why = _number_problem(value, ">0")
-        if why is not None:
-            raise ValueError(f"{name} {why}")
-    why = _number_problem(surface_inertia_kgm2, ">=0")
-    if why is not None:
-        raise ValueError(f"surface_inertia_kgm2 {why}")
+    require_positive("gear_ratio", gear_ratio)
+    require_positive("inductance_h", inductance_h)
+    if not surface_inertia_kgm2 >= 0.0:
+        raise ValueError(f"surface_inertia_kgm2 must be >= 0, got {surface_inertia_kgm2!r}")
     j_eq = motor.jm_kgm2 + surface_inertia_kgm2 / gear_ratio**2
     t_m = motor.ra_ohm * j_eq / (motor.ce_v_s_per_rad * motor.cm_nm_per_a)
     g = 1.0 / (gear_ratio * motor.ce_v_s_per_rad)
@@ -622,113 +487,30 @@ def step_response_metrics(
 # Loading from a mapping (the YAML edge: degrees allowed here only)
 # ---------------------------------------------------------------------------------------------
 
-_SURFACE_REQUIRED = ("gear_ratio", "inductance_h", "surface_inertia_kgm2", "supply_v", "travel_deg")
-_SURFACE_GAINS = ("kp_v_per_rad", "ki_v_per_rad_s", "kd_v_s_per_rad", "derivative_tau_s")
-
-
 def load_actuator_params(mapping: Mapping[str, object]) -> dict[str, ActuatorParams]:
-    """Build ActuatorParams per surface from a YAML-shaped mapping; all problems at once.
-
-    Shape: ``{motor: {ce_v_s_per_rad, cm_nm_per_a, ra_ohm, jm_kgm2}, surfaces: {NAME: {...}}}``
-    with every surface of ``SURFACES``. ``motor`` and any of its keys may be omitted (paper
-    values). Each surface needs gear_ratio, inductance_h, surface_inertia_kgm2, supply_v and
-    travel_deg; the four PID keys are given all together or not at all, in which case
-    ``suggest_gains`` sizes them for that surface. Raises ValueError, one line per problem,
-    each naming its key path (e.g. ``surfaces.rudder.gear_ratio``).
+    """ActuatorParams per surface from an actuators file's data (``ActuatorsFile``: travel in
+    degrees, the four PID keys all or none). A surface without PID keys gets the gains
+    ``suggest_gains`` sizes for it. Raises ValueError, one line per problem, each naming its
+    key path (e.g. ``surfaces.rudder.gear_ratio: must be > 0 (got 0)``).
     """
-    problems: list[str] = []
-    if not isinstance(mapping, Mapping):
-        # ValueError, not TypeError: this is bad user input, reported like every other problem.
-        raise ValueError(  # noqa: TRY004
-            f"actuator parameters must be a mapping, got {type(mapping).__name__}"
-        )
-    for key in mapping:
-        if key not in ("motor", "surfaces"):
-            problems.append(f"{key}: unknown key (expected motor, surfaces)")
-
-    motor = MotorConstants()
-    motor_raw = mapping.get("motor", {})
-    if not isinstance(motor_raw, Mapping):
-        problems.append(f"motor: must be a mapping, got {type(motor_raw).__name__}")
-    else:
-        known = {f.name for f in fields(MotorConstants)}
-        motor_ok = True
-        for key, value in motor_raw.items():
-            if key not in known:
-                problems.append(f"motor.{key}: unknown key")
-                motor_ok = False
-            else:
-                why = _number_problem(value, _MOTOR_RULES[key])
-                if why is not None:
-                    problems.append(f"motor.{key}: {why}")
-                    motor_ok = False
-        if motor_ok:
-            motor = MotorConstants(**motor_raw)
-
-    surfaces_raw = mapping.get("surfaces")
+    try:
+        spec = ActuatorsFile.model_validate(mapping)
+    except ValidationError as exc:
+        problems = problems_from_validation_error(exc, ActuatorsFile)
+        raise ValueError("\n".join(str(p) for p in problems)) from None
     out: dict[str, ActuatorParams] = {}
-    if surfaces_raw is None:
-        problems.append("surfaces: missing")
-        surfaces_raw = {}
-    elif not isinstance(surfaces_raw, Mapping):
-        problems.append(f"surfaces: must be a mapping, got {type(surfaces_raw).__name__}")
-        surfaces_raw = {}
-    for name in surfaces_raw:
-        if name not in SURFACES:
-            expected = ", ".join(SURFACES)
-            problems.append(f"surfaces.{name}: unknown surface (expected one of {expected})")
     for name in SURFACES:
-        path = f"surfaces.{name}"
-        raw = surfaces_raw.get(name)
-        if raw is None:
-            if isinstance(mapping.get("surfaces"), Mapping):
-                problems.append(f"{path}: missing")
-            continue
-        if not isinstance(raw, Mapping):
-            problems.append(f"{path}: must be a mapping, got {type(raw).__name__}")
-            continue
-        built = _build_surface(raw, motor, path, problems)
-        if built is not None:
-            out[name] = built
-    if problems:
-        raise ValueError("\n".join(problems))
-    return out
-
-
-def _build_surface(
-    raw: Mapping[str, object], motor: MotorConstants, path: str, problems: list[str]
-) -> ActuatorParams | None:
-    start = len(problems)
-    for key in raw:
-        if key not in _SURFACE_REQUIRED and key not in _SURFACE_GAINS:
-            hint = " (travel is given in degrees: travel_deg)" if key == "travel_rad" else ""
-            problems.append(f"{path}.{key}: unknown key{hint}")
-    for key in _SURFACE_REQUIRED:
-        if key not in raw:
-            problems.append(f"{path}.{key}: missing")
-    given = [key for key in _SURFACE_GAINS if key in raw]
-    if given and len(given) != len(_SURFACE_GAINS):
-        for key in _SURFACE_GAINS:
-            if key not in raw:
-                problems.append(f"{path}.{key}: missing (give all four PID keys or none)")
-    values: dict[str, float] = {}
-    for key in (*_SURFACE_REQUIRED, *given):
-        if key not in raw:
-            continue
-        rule = ">0" if key == "travel_deg" else _PARAM_RULES[key]
-        why = _number_problem(raw[key], rule)
-        if why is not None:
-            problems.append(f"{path}.{key}: {why}")
+        s = getattr(spec.surfaces, name)
+        if s.has_gains:
+            gains = (s.kp_v_per_rad, s.ki_v_per_rad_s, s.kd_v_s_per_rad, s.derivative_tau_s)
         else:
-            values[key] = float(raw[key])
-    if "travel_deg" in values and values["travel_deg"] > 90.0:
-        problems.append(f"{path}.travel_deg: must be <= 90, got {raw['travel_deg']!r}")
-    if len(problems) > start:
-        return None
-    if not given:
-        kp, ki, kd, tau = suggest_gains(
-            values["gear_ratio"], motor, values["inductance_h"], values["surface_inertia_kgm2"]
+            gains = suggest_gains(s.gear_ratio, spec.motor, s.inductance_h,
+                                  s.surface_inertia_kgm2)
+        kp, ki, kd, tau = gains
+        out[name] = ActuatorParams(
+            motor=spec.motor, gear_ratio=s.gear_ratio, inductance_h=s.inductance_h,
+            surface_inertia_kgm2=s.surface_inertia_kgm2, supply_v=s.supply_v,
+            travel_rad=s.travel_deg * DEG, kp_v_per_rad=kp, ki_v_per_rad_s=ki,
+            kd_v_s_per_rad=kd, derivative_tau_s=tau,
         )
-        values.update(kp_v_per_rad=kp, ki_v_per_rad_s=ki, kd_v_s_per_rad=kd, derivative_tau_s=tau)
-    travel_rad = values.pop("travel_deg") * DEG
-    return ActuatorParams(motor=motor, travel_rad=travel_rad, **values)
+    return out

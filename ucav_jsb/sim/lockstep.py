@@ -30,7 +30,7 @@ from numba import njit
 from .actuator import ActuatorBank, load_actuator_params
 from .airframe import Airframe, AirframeError, FLIGHT_STATE
 from ucav_jsb.config.scenario import Scenario
-from .sensors import SensorConfig, SensorSuite
+from .sensors import SensorSuite
 from ucav_jsb.surfaces import SURFACES
 from ucav_jsb.units import DEG, RAD_TO_DEG
 
@@ -153,7 +153,7 @@ def run_scenario(scenario: Scenario, detector_factory: Callable | None = None,
     bank = ActuatorBank(act_params, dt, initial_position_rad=pos0, initial_hinge_nm=hinge0)
     af.use_external_actuators(True)
     af.set_turbulence(scenario.turbulence, seed=scenario.seed)
-    sensor_cfg = SensorConfig.from_mapping(dict(scenario.sensors))
+    sensor_cfg = scenario.sensors
     sensors = SensorSuite(sensor_cfg, travel, dt)
     detector = detector_factory(scenario, sensor_cfg, dt) if detector_factory else None
 

@@ -26,40 +26,7 @@ exactly ``-range`` and the positive full scale is ``range - LSB``, as on a real 
 (the DS1104's 16-bit channels read +10 V as 32767 counts = 9.99969 V). In amps the current
 channel saturates at ``-range/(gain*R_s)`` and ``(range - LSB)/(gain*R_s)``.
 
-Defaults and their basis
-------------------------
-Current sensing (:class:`CurrentSensorConfig`):
-
-- ``sampling_resistor_ohm = 0.1`` -- assumption. Small against the paper's armature resistance
-  R_a = 13 ohm (adds < 1 % to the loop resistance, so it does not change the motor dynamics).
-- ``amplifier_gain = 4`` V/V -- assumption. With R_s = 0.1 ohm gives 0.4 V/A, so the +-10 V
-  ADC spans +-25 A, above the 20.8 A stall current U/R_a of the paper's motor on the 270 V
-  bus the actuators use (aircraft/ucav/actuators.yaml): no transient clips.
-- ``adc_bits = 16``, ``adc_range_v = 10`` (+-10 V) -- the dSPACE DS1104's 16-bit ADC channels
-  (the paper's rig ran on a dSPACE board). LSB = 0.305 mV = 0.763 mA.
-- ``noise_v_rms = 1e-3`` V rms at the ADC input -- assumption (about 3 LSB of the 16-bit
-  converter; a plausible figure for an amplified, shielded analogue line into a lab ADC).
-  It is added before quantisation, so it also dithers the quantiser.
-
-Deflection sensing (:class:`PositionSensorConfig`):
-
-- ``noise_deg_rms = 0.01`` deg -- NASA GTM published surface-position sensor noise.
-- ``bits = 12`` over each surface's +-travel -- assumption (a 12-bit AD path for the pot, as
-  the DS1104's 12-bit channels). Travel is passed per surface; :data:`DEFAULT_TRAVEL_RAD`
-  is elevators +-25 deg, ailerons +-20 deg, rudder +-30 deg. Note the positive end stop
-  reads ``travel - LSB`` (0.012 deg short for a 25 deg surface), per the convention above.
-
-Flight state (:class:`AirDataConfig`), 1-sigma Gaussian:
-
-- alpha 0.031 deg, beta 0.033 deg -- NASA GTM simulation sensor noise
-  (Jordan et al. / Cunningham et al., AIAA).
-- attitude (phi, theta, psi) 0.05 deg -- assumption.
-- body rates (p, q, r) 0.05 deg/s -- assumption.
-- true airspeed 0.3 m/s -- assumption.
-- altitude 1.0 m -- assumption.
-
-Angles are not re-wrapped after noise is added (psi near +-pi or 0/2pi may step across the
-wrap by a noise sigma); consumers must treat psi as an angle, as they would for the truth.
+Defaults and their basis: ``ucav_jsb.config.sensors``, where the settings are defined.
 
 Sampling
 --------
@@ -86,14 +53,17 @@ suite and overwritten by the next due sample** (the arrays are read-only views).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
+from ucav_jsb.config.sensors import SensorConfig, lsb_v
+from ucav_jsb.fields import require_positive
 from ucav_jsb.surfaces import SURFACES
+
+__all__ = ["DEFAULT_TRAVEL_RAD", "FLIGHT_STATE_FIELDS", "NOISE_BLOCK_SAMPLES", "Sample",
+           "SensorConfig", "SensorSuite", "adc_quantise", "lsb_v"]
 
 FLIGHT_STATE_FIELDS: tuple[str, ...] = (
     "altitude_m",
@@ -134,11 +104,6 @@ DEFAULT_TRAVEL_RAD.flags.writeable = False
 # --------------------------------------------------------------------------------------------
 
 
-def lsb_v(bits: int, range_v: float) -> float:
-    """One LSB of a bipolar ``bits``-bit converter spanning ``-range_v .. +range_v`` (V)."""
-    return 2.0 * range_v / float(2**bits)
-
-
 def adc_quantise(v: np.ndarray | float, bits: int, range_v: float) -> np.ndarray:
     """Quantise voltage(s) as a bipolar two's-complement ADC over +-``range_v`` would.
 
@@ -150,230 +115,6 @@ def adc_quantise(v: np.ndarray | float, bits: int, range_v: float) -> np.ndarray
     half = float(2 ** (bits - 1))
     code = np.clip(np.rint(np.asarray(v, dtype=np.float64) / lsb), -half, half - 1.0)
     return code * lsb
-
-
-# --------------------------------------------------------------------------------------------
-# Configuration
-# --------------------------------------------------------------------------------------------
-
-
-def _number_problem(
-    name: str, value: Any, *, positive: bool, allow_zero: bool = False
-) -> str | None:
-    """Why ``value`` is not an acceptable real number for ``name``, or None if it is."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        hint = ""
-        if isinstance(value, str):
-            # PyYAML (YAML 1.1) reads 1e-3 as a string; it needs a dot: 1.0e-3.
-            hint = " (in YAML write exponents with a dot, e.g. 1.0e-3)"
-        return f"{name} must be a number, got {type(value).__name__} {value!r}{hint}"
-    if not math.isfinite(value):
-        return f"{name} must be finite, got {value!r}"
-    if positive and not (value > 0 or (allow_zero and value == 0)):
-        bound = ">= 0" if allow_zero else "> 0"
-        return f"{name} must be {bound}, got {value!r}"
-    return None
-
-
-def _bits_problem(name: str, value: Any) -> str | None:
-    # 1..31: codes stay exact in float64 and 2**(bits-1) stays a plain int everywhere.
-    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 31:
-        return f"{name} must be an integer in 1..31, got {value!r}"
-    return None
-
-
-class SensorConfigError(ValueError):
-    """A bad sensor configuration; ``problems`` lists every problem found, each naming its key."""
-
-    def __init__(self, problems: list[str]) -> None:
-        self.problems = list(problems)
-        super().__init__("invalid sensor configuration: " + "; ".join(self.problems))
-
-
-def _raise_if(problems: list[str]) -> None:
-    if problems:
-        raise SensorConfigError(problems)
-
-
-@dataclass(frozen=True)
-class CurrentSensorConfig:
-    """Sampling resistor + amplifier + ADC for armature current. Defaults: module docstring."""
-
-    sampling_resistor_ohm: float = 0.1
-    amplifier_gain: float = 4.0
-    adc_bits: int = 16
-    adc_range_v: float = 10.0
-    noise_v_rms: float = 1e-3
-
-    def _problems(self, prefix: str = "current.") -> list[str]:
-        out = [
-            _number_problem(
-                prefix + "sampling_resistor_ohm", self.sampling_resistor_ohm, positive=True
-            ),
-            _number_problem(prefix + "amplifier_gain", self.amplifier_gain, positive=True),
-            _bits_problem(prefix + "adc_bits", self.adc_bits),
-            _number_problem(prefix + "adc_range_v", self.adc_range_v, positive=True),
-            _number_problem(
-                prefix + "noise_v_rms", self.noise_v_rms, positive=True, allow_zero=True
-            ),
-        ]
-        return [p for p in out if p]
-
-    def __post_init__(self) -> None:
-        _raise_if(self._problems())
-
-    @property
-    def volts_per_amp(self) -> float:
-        """Transimpedance from armature current to ADC input (V/A)."""
-        return self.amplifier_gain * self.sampling_resistor_ohm
-
-    @property
-    def lsb_a(self) -> float:
-        """One ADC LSB expressed in amps."""
-        return lsb_v(self.adc_bits, self.adc_range_v) / self.volts_per_amp
-
-
-@dataclass(frozen=True)
-class PositionSensorConfig:
-    """Potentiometer on each surface. Defaults: module docstring."""
-
-    noise_deg_rms: float = 0.01
-    bits: int = 12
-
-    def _problems(self, prefix: str = "position.") -> list[str]:
-        out = [
-            _number_problem(
-                prefix + "noise_deg_rms", self.noise_deg_rms, positive=True, allow_zero=True
-            ),
-            _bits_problem(prefix + "bits", self.bits),
-        ]
-        return [p for p in out if p]
-
-    def __post_init__(self) -> None:
-        _raise_if(self._problems())
-
-
-@dataclass(frozen=True)
-class AirDataConfig:
-    """1-sigma Gaussian noise on the flight state, in user units (deg, deg/s, m/s, m)."""
-
-    alpha_noise_deg: float = 0.031
-    beta_noise_deg: float = 0.033
-    attitude_noise_deg: float = 0.05
-    rate_noise_dps: float = 0.05
-    airspeed_noise_mps: float = 0.3
-    altitude_noise_m: float = 1.0
-
-    def _problems(self, prefix: str = "air_data.") -> list[str]:
-        out = [
-            _number_problem(prefix + f.name, getattr(self, f.name), positive=True, allow_zero=True)
-            for f in fields(self)
-        ]
-        return [p for p in out if p]
-
-    def __post_init__(self) -> None:
-        _raise_if(self._problems())
-
-    def sigma_si(self) -> np.ndarray:
-        """Noise sigma per flight-state channel, in FLIGHT_STATE_FIELDS order and SI units."""
-        att = self.attitude_noise_deg * _DEG
-        rate = self.rate_noise_dps * _DEG
-        return np.array(
-            [
-                self.altitude_noise_m,
-                self.airspeed_noise_mps,
-                self.alpha_noise_deg * _DEG,
-                self.beta_noise_deg * _DEG,
-                att,
-                att,
-                att,
-                rate,
-                rate,
-                rate,
-            ],
-            dtype=np.float64,
-        )
-
-
-_SECTIONS: dict[str, type] = {
-    "current": CurrentSensorConfig,
-    "position": PositionSensorConfig,
-    "air_data": AirDataConfig,
-}
-
-
-@dataclass(frozen=True)
-class SensorConfig:
-    """The whole sensor layer. ``sample_period_s=None`` samples every lockstep step."""
-
-    current: CurrentSensorConfig = field(default_factory=CurrentSensorConfig)
-    position: PositionSensorConfig = field(default_factory=PositionSensorConfig)
-    air_data: AirDataConfig = field(default_factory=AirDataConfig)
-    seed: int = 0
-    sample_period_s: float | None = None
-
-    def _problems(self) -> list[str]:
-        out: list[str] = [
-            f"{name} must be a {section_cls.__name__}, got {type(getattr(self, name)).__name__}"
-            for name, section_cls in _SECTIONS.items()
-            if not isinstance(getattr(self, name), section_cls)
-        ]
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            # SeedSequence needs a non-negative integer.
-            out.append(f"seed must be a non-negative integer, got {self.seed!r}")
-        if self.sample_period_s is not None:
-            p = _number_problem("sample_period_s", self.sample_period_s, positive=True)
-            if p:
-                out.append(p)
-        return out
-
-    def __post_init__(self) -> None:
-        _raise_if(self._problems())
-
-    @classmethod
-    def from_mapping(cls, d: Mapping[str, Any]) -> SensorConfig:
-        """Build from nested dicts, e.g. ``{"seed": 1, "current": {"noise_v_rms": 0.002}}``.
-
-        Missing keys take their defaults. Every unknown key (at any level, as a dotted path)
-        and every bad value is collected and reported in one ValueError.
-        """
-        if not isinstance(d, Mapping):
-            # ValueError, not TypeError: the CLI reports every config problem the same way.
-            raise ValueError(  # noqa: TRY004
-                f"sensor configuration must be a mapping, got {type(d).__name__}"
-            )
-        top_allowed = {"seed", "sample_period_s", *_SECTIONS}
-        unknown = [str(k) for k in d if k not in top_allowed]
-        bad_sections: list[str] = []
-        for name, section_cls in _SECTIONS.items():
-            sub = d.get(name)
-            if sub is None:
-                continue
-            if not isinstance(sub, Mapping):
-                bad_sections.append(f"{name} must be a mapping, got {type(sub).__name__}")
-                continue
-            allowed = {f.name for f in fields(section_cls)}
-            unknown += [f"{name}.{k}" for k in sub if k not in allowed]
-        if unknown:
-            bad_sections.insert(0, "unknown key(s): " + ", ".join(unknown))
-        _raise_if(bad_sections)
-
-        # Build every section before raising, so all value problems are reported together.
-        problems: list[str] = []
-        parts: dict[str, Any] = {}
-        for name, section_cls in _SECTIONS.items():
-            try:
-                parts[name] = section_cls(**(d.get(name) or {}))
-            except SensorConfigError as exc:
-                problems += exc.problems
-        top = {k: d[k] for k in ("seed", "sample_period_s") if k in d}
-        try:
-            # Default sections here: a bad section must not hide a bad seed or period.
-            cls(**top)
-        except SensorConfigError as exc:
-            problems += exc.problems
-        _raise_if(problems)
-        return cls(**parts, **top)
 
 
 # --------------------------------------------------------------------------------------------
@@ -448,9 +189,7 @@ class SensorSuite:
     """
 
     def __init__(self, config: SensorConfig, travel_rad: np.ndarray, dt_s: float) -> None:
-        p = _number_problem("dt_s", dt_s, positive=True)
-        if p:
-            raise ValueError(p)
+        require_positive("dt_s", dt_s)
         travel = np.array(travel_rad, dtype=np.float64)
         if travel.shape != (N_SURFACES,):
             raise ValueError(f"travel_rad must have shape ({N_SURFACES},), got {travel.shape}")

@@ -1,0 +1,165 @@
+"""The sensor settings (the scenario's `sensors:` block): what the rig's AD path is made of.
+
+The signal chains these numbers feed are described in ``ucav_jsb.sim.sensors``.
+
+Defaults and their basis
+------------------------
+Current sensing (:class:`CurrentSensorConfig`):
+
+- ``sampling_resistor_ohm = 0.1`` -- assumption. Small against the paper's armature resistance
+  R_a = 13 ohm (adds < 1 % to the loop resistance, so it does not change the motor dynamics).
+- ``amplifier_gain = 4`` V/V -- assumption. With R_s = 0.1 ohm gives 0.4 V/A, so the +-10 V
+  ADC spans +-25 A, above the 20.8 A stall current U/R_a of the paper's motor on the 270 V
+  bus the actuators use (aircraft/ucav/actuators.yaml): no transient clips.
+- ``adc_bits = 16``, ``adc_range_v = 10`` (+-10 V) -- the dSPACE DS1104's 16-bit ADC channels
+  (the paper's rig ran on a dSPACE board). LSB = 0.305 mV = 0.763 mA.
+- ``noise_v_rms = 1e-3`` V rms at the ADC input -- assumption (about 3 LSB of the 16-bit
+  converter; a plausible figure for an amplified, shielded analogue line into a lab ADC).
+  It is added before quantisation, so it also dithers the quantiser.
+
+Deflection sensing (:class:`PositionSensorConfig`):
+
+- ``noise_deg_rms = 0.01`` deg -- NASA GTM published surface-position sensor noise.
+- ``bits = 12`` over each surface's +-travel -- assumption (a 12-bit AD path for the pot, as
+  the DS1104's 12-bit channels). Note the positive end stop reads ``travel - LSB`` (0.012 deg
+  short for a 25 deg surface): see the quantiser convention in ``ucav_jsb.sim.sensors``.
+
+Flight state (:class:`AirDataConfig`), 1-sigma Gaussian:
+
+- alpha 0.031 deg, beta 0.033 deg -- NASA GTM simulation sensor noise
+  (Jordan et al. / Cunningham et al., AIAA).
+- attitude (phi, theta, psi) 0.05 deg -- assumption.
+- body rates (p, q, r) 0.05 deg/s -- assumption.
+- true airspeed 0.3 m/s -- assumption.
+- altitude 1.0 m -- assumption.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated
+
+import numpy as np
+from pydantic import Field
+
+from ucav_jsb.fields import Block, Integer, Quantity, Seed, StrictModel, _Range
+
+_DEG = math.pi / 180.0
+
+# 1..31: codes stay exact in float64 and 2**(bits-1) stays a plain int everywhere.
+_Bits = Annotated[Integer, _Range(1, 31)]
+
+
+def _positive(unit: str) -> _Range:
+    return _Range(lo=0.0, lo_open=True, unit=unit)
+
+
+def _non_negative(unit: str) -> _Range:
+    return _Range(lo=0.0, unit=unit)
+
+
+def lsb_v(bits: int, range_v: float) -> float:
+    """One LSB of a bipolar ``bits``-bit converter spanning ``-range_v .. +range_v`` (V)."""
+    return 2.0 * range_v / float(2**bits)
+
+
+class CurrentSensorConfig(StrictModel):
+    """Sampling resistor + amplifier + ADC for armature current. Defaults: module docstring."""
+
+    sampling_resistor_ohm: Annotated[Quantity, _positive("ohm")] = Field(
+        0.1, description="Sampling resistor in the armature loop [ohm]."
+    )
+    amplifier_gain: Annotated[Quantity, _positive("V/V")] = Field(
+        4.0, description="Gain from the resistor voltage to the ADC input [V/V]."
+    )
+    adc_bits: _Bits = Field(16, description="ADC resolution, bipolar two's complement [bit].")
+    adc_range_v: Annotated[Quantity, _positive("V")] = Field(
+        10.0, description="ADC full scale: it spans -range .. +range [V]."
+    )
+    noise_v_rms: Annotated[Quantity, _non_negative("V")] = Field(
+        1e-3, description="White noise at the ADC input, added before quantisation [V rms]."
+    )
+
+    @property
+    def volts_per_amp(self) -> float:
+        """Transimpedance from armature current to ADC input (V/A)."""
+        return self.amplifier_gain * self.sampling_resistor_ohm
+
+    @property
+    def lsb_a(self) -> float:
+        """One ADC LSB expressed in amps."""
+        return lsb_v(self.adc_bits, self.adc_range_v) / self.volts_per_amp
+
+
+class PositionSensorConfig(StrictModel):
+    """Potentiometer on each surface. Defaults: module docstring."""
+
+    noise_deg_rms: Annotated[Quantity, _non_negative("deg")] = Field(
+        0.01, description="White noise on the deflection, before quantisation [deg rms]."
+    )
+    bits: _Bits = Field(12, description="Resolution over each surface's +-travel [bit].")
+
+
+class AirDataConfig(StrictModel):
+    """1-sigma Gaussian noise on the flight state, in user units (deg, deg/s, m/s, m)."""
+
+    alpha_noise_deg: Annotated[Quantity, _non_negative("deg")] = Field(
+        0.031, description="Angle-of-attack noise [deg, 1 sigma]."
+    )
+    beta_noise_deg: Annotated[Quantity, _non_negative("deg")] = Field(
+        0.033, description="Sideslip noise [deg, 1 sigma]."
+    )
+    attitude_noise_deg: Annotated[Quantity, _non_negative("deg")] = Field(
+        0.05, description="Noise on each of roll, pitch and heading [deg, 1 sigma]."
+    )
+    rate_noise_dps: Annotated[Quantity, _non_negative("deg/s")] = Field(
+        0.05, description="Noise on each body rate p, q, r [deg/s, 1 sigma]."
+    )
+    airspeed_noise_mps: Annotated[Quantity, _non_negative("m/s")] = Field(
+        0.3, description="True-airspeed noise [m/s, 1 sigma]."
+    )
+    altitude_noise_m: Annotated[Quantity, _non_negative("m")] = Field(
+        1.0, description="Altitude noise [m, 1 sigma]."
+    )
+
+    def sigma_si(self) -> np.ndarray:
+        """Noise sigma per flight-state channel, in FLIGHT_STATE_FIELDS order and SI units."""
+        att = self.attitude_noise_deg * _DEG
+        rate = self.rate_noise_dps * _DEG
+        return np.array(
+            [
+                self.altitude_noise_m,
+                self.airspeed_noise_mps,
+                self.alpha_noise_deg * _DEG,
+                self.beta_noise_deg * _DEG,
+                att,
+                att,
+                att,
+                rate,
+                rate,
+                rate,
+            ],
+            dtype=np.float64,
+        )
+
+
+class SensorConfig(StrictModel):
+    """The whole sensor layer. ``sample_period_s=None`` samples every lockstep step."""
+
+    current: Annotated[CurrentSensorConfig, Block] = Field(
+        default_factory=CurrentSensorConfig,  # type: ignore[arg-type]
+        description="Armature-current channel of every surface.",
+    )
+    position: Annotated[PositionSensorConfig, Block] = Field(
+        default_factory=PositionSensorConfig,  # type: ignore[arg-type]
+        description="Deflection (potentiometer) channel of every surface.",
+    )
+    air_data: Annotated[AirDataConfig, Block] = Field(
+        default_factory=AirDataConfig,  # type: ignore[arg-type]
+        description="Flight-state channels.",
+    )
+    seed: Seed = Field(0, description="Seeds every random draw of the run [-].")
+    sample_period_s: Annotated[Quantity, _positive("s")] | None = Field(
+        None,
+        description="Sampling period, a whole number of dt_s [s]. Default: every step.",
+    )
