@@ -121,11 +121,21 @@ class _Range:
         return js
 
 
+def positive(unit: str = "") -> _Range:
+    """Bounds ``> 0`` in ``unit``: ``Annotated[Quantity, positive("ohm")]``."""
+    return _Range(lo=0.0, lo_open=True, unit=unit)
+
+
+def non_negative(unit: str = "") -> _Range:
+    """Bounds ``>= 0`` in ``unit``."""
+    return _Range(lo=0.0, unit=unit)
+
+
 Real = Annotated[float, BeforeValidator(_reject_bool)]
 """Any finite number (finiteness comes from ``allow_inf_nan=False`` on every model). Text that
 reads as a number counts: the scenario's own keys always accepted PyYAML's dotless '1e-3'."""
-NonNegative = Annotated[float, BeforeValidator(_reject_bool), _Range(lo=0.0, unit="s")]
-Positive = Annotated[float, BeforeValidator(_reject_bool), _Range(lo=0.0, lo_open=True, unit="s")]
+NonNegative = Annotated[Real, non_negative("s")]
+Positive = Annotated[Real, positive("s")]
 
 Quantity = Annotated[float, BeforeValidator(_plain_number)]
 """A finite hardware or detector parameter: a plain number, text rejected. Bound it with

@@ -14,29 +14,21 @@ from typing import Annotated, Any
 from pydantic import BeforeValidator, Field, create_model, model_validator
 from pydantic_core import PydanticCustomError
 
-from ucav_jsb.fields import Block, Quantity, StrictModel, _Range
+from ucav_jsb.fields import Block, Quantity, StrictModel, _Range, non_negative, positive
 from ucav_jsb.surfaces import SURFACES
-
-
-def _positive(unit: str) -> _Range:
-    return _Range(lo=0.0, lo_open=True, unit=unit)
-
-
-def _non_negative(unit: str) -> _Range:
-    return _Range(lo=0.0, unit=unit)
 
 
 # Travel beyond a right angle is not a control surface; it is almost certainly a deg/rad slip.
 _MAX_TRAVEL_RAD = 0.5 * math.pi
 
-GearRatio = Annotated[Quantity, _positive("")]
-Inductance = Annotated[Quantity, _positive("H")]
-SurfaceInertia = Annotated[Quantity, _non_negative("kg m^2")]
-SupplyVoltage = Annotated[Quantity, _positive("V")]
-Kp = Annotated[Quantity, _positive("V/rad")]
-Ki = Annotated[Quantity, _non_negative("V/(rad s)")]
-Kd = Annotated[Quantity, _non_negative("V s/rad")]
-DerivativeTau = Annotated[Quantity, _positive("s")]
+GearRatio = Annotated[Quantity, positive("")]
+Inductance = Annotated[Quantity, positive("H")]
+SurfaceInertia = Annotated[Quantity, non_negative("kg m^2")]
+SupplyVoltage = Annotated[Quantity, positive("V")]
+Kp = Annotated[Quantity, positive("V/rad")]
+Ki = Annotated[Quantity, non_negative("V/(rad s)")]
+Kd = Annotated[Quantity, non_negative("V s/rad")]
+DerivativeTau = Annotated[Quantity, positive("s")]
 
 
 class MotorConstants(StrictModel):
@@ -46,16 +38,16 @@ class MotorConstants(StrictModel):
     equal); both are used as measured.
     """
 
-    ce_v_s_per_rad: Annotated[Quantity, _positive("V s/rad")] = Field(
+    ce_v_s_per_rad: Annotated[Quantity, positive("V s/rad")] = Field(
         0.4878, description="Back-EMF constant C_e [V s/rad]."
     )
-    cm_nm_per_a: Annotated[Quantity, _positive("N m/A")] = Field(
+    cm_nm_per_a: Annotated[Quantity, positive("N m/A")] = Field(
         4.6582, description="Torque constant C_m [N m/A]."
     )
-    ra_ohm: Annotated[Quantity, _positive("ohm")] = Field(
+    ra_ohm: Annotated[Quantity, positive("ohm")] = Field(
         13.0, description="Armature resistance R_a [ohm]."
     )
-    jm_kgm2: Annotated[Quantity, _positive("kg m^2")] = Field(
+    jm_kgm2: Annotated[Quantity, positive("kg m^2")] = Field(
         0.0059, description="Rotor inertia J_m [kg m^2]."
     )
 

@@ -93,32 +93,33 @@ class StepSpec(_Model):
         return profiles.Step(self.value, self.at_s, self.initial)
 
 
-class SquareSpec(_Model):
-    """``offset`` before ``start_s``; then offset+amplitude for half a period, offset-amplitude
-    for the other half, repeating."""
+class _PeriodicSpec(_Model):
+    """What a square and a sine profile share."""
 
-    kind: Literal["square"] = Field(description="Profile kind.")
-    amplitude: Real = Field(description="Half the peak-to-peak swing [deg or m/s, as the channel].")
+    amplitude: Real = Field(
+        description="Amplitude, half the peak-to-peak swing [deg or m/s, as the channel]."
+    )
     period_s: Positive = Field(description="Period [s].")
     offset: Real = Field(
         0.0, description="Centre value, and the value before start_s [deg or m/s, as the channel]."
     )
     start_s: NonNegative = Field(0.0, description="Start of the first period [s].")
+
+
+class SquareSpec(_PeriodicSpec):
+    """``offset`` before ``start_s``; then offset+amplitude for half a period, offset-amplitude
+    for the other half, repeating."""
+
+    kind: Literal["square"] = Field(description="Profile kind.")
 
     def build(self) -> profiles.Profile:
         return profiles.Square(self.amplitude, self.period_s, self.offset, self.start_s)
 
 
-class SineSpec(_Model):
+class SineSpec(_PeriodicSpec):
     """``offset`` before ``start_s``; then offset + amplitude*sin(2*pi*(t-start_s)/period_s)."""
 
     kind: Literal["sine"] = Field(description="Profile kind.")
-    amplitude: Real = Field(description="Amplitude [deg or m/s, as the channel].")
-    period_s: Positive = Field(description="Period [s].")
-    offset: Real = Field(
-        0.0, description="Centre value, and the value before start_s [deg or m/s, as the channel]."
-    )
-    start_s: NonNegative = Field(0.0, description="Start of the first period [s].")
 
     def build(self) -> profiles.Profile:
         return profiles.Sine(self.amplitude, self.period_s, self.offset, self.start_s)

@@ -42,20 +42,13 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from ucav_jsb.fields import Block, Integer, Quantity, Seed, StrictModel, _Range
+from ucav_jsb.fields import (Block, Integer, Quantity, Seed, StrictModel, _Range, non_negative,
+                             positive)
 
 _DEG = math.pi / 180.0
 
 # 1..31: codes stay exact in float64 and 2**(bits-1) stays a plain int everywhere.
 _Bits = Annotated[Integer, _Range(1, 31)]
-
-
-def _positive(unit: str) -> _Range:
-    return _Range(lo=0.0, lo_open=True, unit=unit)
-
-
-def _non_negative(unit: str) -> _Range:
-    return _Range(lo=0.0, unit=unit)
 
 
 def lsb_v(bits: int, range_v: float) -> float:
@@ -66,17 +59,17 @@ def lsb_v(bits: int, range_v: float) -> float:
 class CurrentSensorConfig(StrictModel):
     """Sampling resistor + amplifier + ADC for armature current. Defaults: module docstring."""
 
-    sampling_resistor_ohm: Annotated[Quantity, _positive("ohm")] = Field(
+    sampling_resistor_ohm: Annotated[Quantity, positive("ohm")] = Field(
         0.1, description="Sampling resistor in the armature loop [ohm]."
     )
-    amplifier_gain: Annotated[Quantity, _positive("V/V")] = Field(
+    amplifier_gain: Annotated[Quantity, positive("V/V")] = Field(
         4.0, description="Gain from the resistor voltage to the ADC input [V/V]."
     )
     adc_bits: _Bits = Field(16, description="ADC resolution, bipolar two's complement [bit].")
-    adc_range_v: Annotated[Quantity, _positive("V")] = Field(
+    adc_range_v: Annotated[Quantity, positive("V")] = Field(
         10.0, description="ADC full scale: it spans -range .. +range [V]."
     )
-    noise_v_rms: Annotated[Quantity, _non_negative("V")] = Field(
+    noise_v_rms: Annotated[Quantity, non_negative("V")] = Field(
         1e-3, description="White noise at the ADC input, added before quantisation [V rms]."
     )
 
@@ -94,7 +87,7 @@ class CurrentSensorConfig(StrictModel):
 class PositionSensorConfig(StrictModel):
     """Potentiometer on each surface. Defaults: module docstring."""
 
-    noise_deg_rms: Annotated[Quantity, _non_negative("deg")] = Field(
+    noise_deg_rms: Annotated[Quantity, non_negative("deg")] = Field(
         0.01, description="White noise on the deflection, before quantisation [deg rms]."
     )
     bits: _Bits = Field(12, description="Resolution over each surface's +-travel [bit].")
@@ -103,22 +96,22 @@ class PositionSensorConfig(StrictModel):
 class AirDataConfig(StrictModel):
     """1-sigma Gaussian noise on the flight state, in user units (deg, deg/s, m/s, m)."""
 
-    alpha_noise_deg: Annotated[Quantity, _non_negative("deg")] = Field(
+    alpha_noise_deg: Annotated[Quantity, non_negative("deg")] = Field(
         0.031, description="Angle-of-attack noise [deg, 1 sigma]."
     )
-    beta_noise_deg: Annotated[Quantity, _non_negative("deg")] = Field(
+    beta_noise_deg: Annotated[Quantity, non_negative("deg")] = Field(
         0.033, description="Sideslip noise [deg, 1 sigma]."
     )
-    attitude_noise_deg: Annotated[Quantity, _non_negative("deg")] = Field(
+    attitude_noise_deg: Annotated[Quantity, non_negative("deg")] = Field(
         0.05, description="Noise on each of roll, pitch and heading [deg, 1 sigma]."
     )
-    rate_noise_dps: Annotated[Quantity, _non_negative("deg/s")] = Field(
+    rate_noise_dps: Annotated[Quantity, non_negative("deg/s")] = Field(
         0.05, description="Noise on each body rate p, q, r [deg/s, 1 sigma]."
     )
-    airspeed_noise_mps: Annotated[Quantity, _non_negative("m/s")] = Field(
+    airspeed_noise_mps: Annotated[Quantity, non_negative("m/s")] = Field(
         0.3, description="True-airspeed noise [m/s, 1 sigma]."
     )
-    altitude_noise_m: Annotated[Quantity, _non_negative("m")] = Field(
+    altitude_noise_m: Annotated[Quantity, non_negative("m")] = Field(
         1.0, description="Altitude noise [m, 1 sigma]."
     )
 
@@ -159,7 +152,7 @@ class SensorConfig(StrictModel):
         description="Flight-state channels.",
     )
     seed: Seed = Field(0, description="Seeds every random draw of the run [-].")
-    sample_period_s: Annotated[Quantity, _positive("s")] | None = Field(
+    sample_period_s: Annotated[Quantity, positive("s")] | None = Field(
         None,
         description="Sampling period, a whole number of dt_s [s]. Default: every step.",
     )
