@@ -13,7 +13,6 @@ the detector package itself never sees the truth.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -59,19 +58,11 @@ class _FlownDetector:
         return self.det.update(sample.current_a, sample.position_rad, sample.flight_state)
 
 
-def _detector_settings(scenario: Scenario):
-    from ucav_jsb.detector import DetectorConfig
-
-    if isinstance(scenario.detector, DetectorConfig):
-        return scenario.detector
-    return DetectorConfig.from_mapping(dict(scenario.detector))
-
-
 def _detector_factory(scenario: Scenario) -> Callable | None:
     """What the lockstep calls to build the scenario's detector (None for method none)."""
     from ucav_jsb.detector import FailureDetector, OnboardModel
 
-    settings = _detector_settings(scenario)
+    settings = scenario.detector
     if settings.method == "none":
         return None
 
@@ -83,12 +74,6 @@ def _detector_factory(scenario: Scenario) -> Callable | None:
         return _FlownDetector(FailureDetector(settings, model, period), settings)
 
     return factory
-
-
-def _as_dict(settings: Any) -> dict[str, Any]:
-    if hasattr(settings, "model_dump"):
-        return settings.model_dump(mode="json")
-    return asdict(settings) if is_dataclass(settings) else dict(settings)
 
 
 def _provenance(scenario: Scenario) -> dict[str, Any]:
@@ -146,6 +131,6 @@ def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: b
                      for e in sc.damage_schedule()]
         summary.update(score_flight(scheduled, flight.detector.det.outputs,
                                     flight.detector.settings.grade_step, t, truth_current))
-        summary["detector"] = _as_dict(flight.detector.settings)
+        summary["detector"] = flight.detector.settings.model_dump(mode="json")
     summary.update(_provenance(sc))
     return RunResult(frame, summary)

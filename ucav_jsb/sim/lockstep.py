@@ -35,7 +35,7 @@ from ucav_jsb.units import DEG, RAD_TO_DEG
 
 from .actuator import ActuatorBank, load_actuator_params
 from .airframe import Airframe, AirframeError
-from .sensors import Sample, SensorConfig, SensorSuite
+from .sensors import Sample, SensorSuite
 
 # Envelope the run must stay in; outside it the result is not physics we trust.
 ENVELOPE = {"altitude_m": (0.0, 20000.0), "airspeed_mps": (40.0, 400.0),
@@ -123,7 +123,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     bank = ActuatorBank(act_params, dt, initial_position_rad=pos0, initial_hinge_nm=hinge0)
     af.use_external_actuators(True)
     af.set_turbulence(scenario.turbulence, seed=scenario.seed)
-    sensor_cfg = SensorConfig.from_mapping(dict(scenario.sensors))
+    sensor_cfg = scenario.sensors
     sensors = SensorSuite(sensor_cfg, travel, dt)
     detector = detector_factory(scenario, sensor_cfg, dt) if detector_factory else None
 
