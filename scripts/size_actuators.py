@@ -7,8 +7,8 @@ envelope's highest dynamic pressure (M 0.85 at 500 m, 48.3 kPa) with the flow an
 (alpha, or beta for the rudder) at +-10 deg, whichever sign is worst -- conservative, since
 the control law never asks for full travel there. Supply: the 270 V DC bus of MIL-STD-704F.
 Motor constants are the paper's measured ones. The gear ratio is the smallest integer that
-meets the rule; the PID gains come from `ucav_jsb.sim.actuator.suggest_gains` (same loop shape
-for every surface).
+meets the rule; the PID gains come from `ucav_jsb.design.actuator_design.suggest_gains`
+(same loop shape for every surface).
 
 Surface inertia about the hinge: a thin plate of mass m and chord c, I = m c^2 / 3, with
 m from an areal mass of 11 kg/m^2 (composite skin and ribs, assumption).
@@ -29,12 +29,8 @@ from scipy.interpolate import RegularGridInterpolator
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ucav_jsb.sim.actuator import (  # noqa: E402
-    ActuatorParams,
-    MotorConstants,
-    closed_loop_bandwidth_hz,
-    suggest_gains,
-)
+from ucav_jsb.design.actuator_design import closed_loop_bandwidth_hz, suggest_gains  # noqa: E402
+from ucav_jsb.sim.actuator import ActuatorParams, MotorConstants  # noqa: E402
 from ucav_jsb.aircraft import aircraft_root, read_hinge_tables, read_travel_limits_rad  # noqa: E402
 from ucav_jsb.surfaces import SURFACES  # noqa: E402
 

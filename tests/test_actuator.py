@@ -12,15 +12,17 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from ucav_jsb.design.actuator_design import (
+    closed_loop_bandwidth_hz,
+    step_response_metrics,
+    suggest_gains,
+)
 from ucav_jsb.sim.actuator import (
     ActuatorBank,
     ActuatorParams,
     MotorConstants,
-    closed_loop_bandwidth_hz,
     continuous_rhs,
     load_actuator_params,
-    step_response_metrics,
-    suggest_gains,
 )
 from ucav_jsb.surfaces import SURFACES
 

@@ -157,6 +157,20 @@ def test_cli_run_parquet_and_closing_lines(tmp_path: Path) -> None:
     assert "elevator_left failure 0.50 -> detected" in res.stdout
 
 
+def test_scenario_output_format_parquet_is_what_run_writes(tmp_path: Path) -> None:
+    import yaml
+
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({**SHORT, "duration_s": 1.0, "damage": [],
+                                 "output": {"format": "parquet"}}))
+    res = CliRunner().invoke(main, ["run", str(f), "-o", str(tmp_path / "out"), "--no-plots"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "out" / "timeseries.parquet").is_file()
+    (tmp_path / "b.yaml").write_text(yaml.safe_dump({**SHORT, "output": {"format": "xlsx"}}))
+    bad = CliRunner().invoke(main, ["validate", str(tmp_path / "b.yaml")])
+    assert bad.exit_code == 2 and "output.format" in bad.stderr
+
+
 def test_quickstart_script_runs(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, str(REPO / "scripts" / "quickstart.py"),
                         str(tmp_path / "qs")], capture_output=True, text=True, timeout=300,

@@ -95,7 +95,7 @@ def run(file: Path, out_dir: Path, overwrite: bool, no_plots: bool, fmt: str | N
         click.echo(f"{out_dir}: {exc}", err=True)
         raise SystemExit(EXIT_BAD_INPUT) from None
     res = simulate(scenario, progress=sys.stderr.isatty())
-    fmt = fmt or getattr(scenario.output, "format", "csv")
+    fmt = fmt or scenario.output.format
     paths = res.save(out_dir, overwrite=True, format=fmt, plots=not no_plots)
     for path in paths.values():
         click.echo(f"wrote {path}")

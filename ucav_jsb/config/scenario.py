@@ -300,6 +300,9 @@ class OutputSpec(_Model):
         description="Time-history rate [Hz]; must divide 1/dt_s exactly. "
         "Default: the fastest rate <= 200 Hz that does.",
     )
+    format: Literal["csv", "parquet"] = Field(
+        "csv", description="Time-history file `ucav-jsb run` writes: timeseries.csv, or "
+        "timeseries.parquet (with the scenario hash, seed and package version in its metadata).")
 
 
 def _check_name(v: str | None) -> str | None:
