@@ -49,6 +49,7 @@ from ucav_jsb.fields import fmt_number as _fmt
 from ucav_jsb.sim import profiles
 from ucav_jsb.surfaces import SURFACES
 
+from .plant import Atmosphere, Plant
 from .problems import (FILE_PATH, Problem, ScenarioError, _describe, _did_you_mean,
                        problems_from_validation_error)
 from .sensors import SensorConfig
@@ -359,6 +360,16 @@ class Scenario(_Model):
     detector: DetectorConfig = Field(
         default_factory=DetectorConfig,  # type: ignore[arg-type]
         description="The failure detector's settings.",
+    )
+    plant: Plant = Field(
+        default_factory=Plant,  # type: ignore[arg-type]
+        description="The truth side's departures from the onboard model (hinge moments, "
+        "motors, load motor, sensors); the detector never sees them. Default: none.",
+    )
+    atmosphere: Atmosphere = Field(
+        default_factory=Atmosphere,  # type: ignore[arg-type]
+        description="JSBSim's day: temperature bias and steady wind; the onboard ISA assumes "
+        "the standard day. Default: standard, calm.",
     )
 
     _source_path: Path | None = PrivateAttr(default=None)

@@ -250,6 +250,9 @@ class Airframe:
                            + [(n, FTLBF_TO_NM) for n in self._surf["hinge_ftlbf"]])
         self.trim_result: TrimResult | None = None
         self._flown = False
+        # the plant's departures, re-applied after a reset (which restores declared values)
+        self._hinge_departure: tuple[list[float], list[float]] | None = None
+        self._atmosphere: tuple[float, tuple[float, float, float]] | None = None
 
     # ---- setup --------------------------------------------------------------------------
     def trim(self, altitude_m: float, airspeed_mps: float, heading_deg: float = 0.0
@@ -275,6 +278,10 @@ class Airframe:
         elif not fdm.run_ic():
             raise TrimError("JSBSim run_ic failed")
         self._flown = True
+        if self._atmosphere is not None:
+            self.set_atmosphere(*self._atmosphere)
+        if self._hinge_departure is not None:
+            self.set_hinge_departure(*self._hinge_departure)
         fdm[sp["engines_running"]] = -1
         fdm.run()
         try:
@@ -299,6 +306,7 @@ class Airframe:
         self.set_setpoints(pitch_rad=self.get("theta_rad"), roll_rad=0.0,
                            heading_rad=self.get("psi_rad"), airspeed_mps=airspeed_mps)
         self.set("ap_engage", 1.0)
+        self._apply_wind()
         return self.trim_result
 
     def set_turbulence(self, level: str, seed: int | None = None) -> None:
@@ -319,15 +327,26 @@ class Airframe:
 
     def set_atmosphere(self, delta_t_k: float = 0.0,
                        wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
-        """A non-standard day (temperature bias, K) and a steady wind (north, east, down,
-        m/s) on the truth side. Set before trimming: the trim flies in this air."""
+        """A non-standard day (temperature bias, K) and a steady wind (towards north, east,
+        down, m/s) on the truth side. Set before trimming. The trim flies in the biased
+        temperature; the wind is switched on once the aircraft is trimmed in still air, so it
+        meets the wind as a step at t = 0 (JSBSim's initialisation clears the wind, and its
+        initial conditions with wind came out 2|w| off the requested airspeed in our tests)."""
+        self._atmosphere = (float(delta_t_k), tuple(float(v) for v in wind_ned_mps))
         self.fdm[SETUP_PROPS["delta_t_r"]] = delta_t_k / RANKINE_TO_K
-        for key, v in zip(("wind_north_fps", "wind_east_fps", "wind_down_fps"), wind_ned_mps):
+
+    def _apply_wind(self) -> None:
+        if self._atmosphere is None:
+            return
+        for key, v in zip(("wind_north_fps", "wind_east_fps", "wind_down_fps"),
+                          self._atmosphere[1]):
             self.fdm[SETUP_PROPS[key]] = v * M_TO_FT
 
     def set_hinge_departure(self, scale: list[float], offset_nm: list[float]) -> None:
         """The plant's hinge moments: JSBSim's design moment x scale + offset, per surface
-        (SURFACES order). The detector's onboard tables stay the design values."""
+        (SURFACES order). The detector's onboard tables stay the design values. Set before
+        trimming, so the trimmed state's hinge moments already carry it."""
+        self._hinge_departure = (list(scale), list(offset_nm))
         for node, v in zip(self._surf["hinge_scale"], scale):
             node.set_double_value(float(v))
         for node, v in zip(self._surf["hinge_offset_ftlbf"], offset_nm):

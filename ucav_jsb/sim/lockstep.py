@@ -33,6 +33,9 @@ from ucav_jsb.results.columns import (DETECTOR_SIGNALS, column_names, raw_index_
 from ucav_jsb.surfaces import SURFACES
 from ucav_jsb.units import DEG, RAD_TO_DEG
 
+from ucav_jsb.config.actuators import ActuatorParams
+from ucav_jsb.config.plant import Plant, surface_values
+
 from .actuator import ActuatorBank, load_actuator_params
 from .airframe import Airframe, AirframeError
 from .sensors import Sample, SensorSuite
@@ -82,6 +85,24 @@ def load_actuators_for(aircraft_dir: Path) -> list:
     return [params[s] for s in SURFACES]
 
 
+def as_built(design: list[ActuatorParams], plant: Plant) -> list[ActuatorParams]:
+    """The truth side's servos: the design parameters with the plant's motor departures (a
+    torque-constant error is a back-EMF error too: in SI they are one constant)."""
+    m = plant.motor
+    r_scale = surface_values(m.resistance_scale, 1.0)
+    k_scale = surface_values(m.torque_constant_scale, 1.0)
+    out = []
+    for p, rs, ks in zip(design, r_scale, k_scale):
+        if rs == 1.0 and ks == 1.0:
+            out.append(p)
+            continue
+        motor = p.motor.model_copy(update={"ra_ohm": p.motor.ra_ohm * rs,
+                                           "cm_nm_per_a": p.motor.cm_nm_per_a * ks,
+                                           "ce_v_s_per_rad": p.motor.ce_v_s_per_rad * ks})
+        out.append(p.model_copy(update={"motor": motor}))
+    return out
+
+
 def _setpoint_arrays(scenario: Scenario, trim_theta_deg: float, t: np.ndarray
                      ) -> dict[str, np.ndarray]:
     prof = scenario.command_profiles()
@@ -110,13 +131,18 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     stride = scenario.output_stride
     name = scenario.name or (scenario.source_path.stem if scenario.source_path else "scenario")
 
+    plant, air = scenario.plant, scenario.atmosphere
     try:
         af = Airframe(scenario.aircraft_dir, dt)
+        af.set_atmosphere(air.delta_t_k, (air.wind_mps.north, air.wind_mps.east,
+                                          air.wind_mps.down))
+        af.set_hinge_departure(surface_values(plant.hinge_scale, 1.0),
+                               surface_values(plant.hinge_offset_nm, 0.0))
         trim = af.trim(scenario.initial.altitude_m, scenario.initial.airspeed_mps,
                        scenario.initial.heading_deg)
     except AirframeError as exc:
         raise RunFailure(str(exc), 0.0) from exc
-    act_params = load_actuators_for(scenario.aircraft_dir)
+    act_params = as_built(load_actuators_for(scenario.aircraft_dir), plant)
     travel = np.array([p.travel_rad for p in act_params])
     pos0 = np.array(af.surface_positions_rad())
     hinge0 = np.array(af.hinge_moments_nm())
@@ -124,7 +150,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     af.use_external_actuators(True)
     af.set_turbulence(scenario.turbulence, seed=scenario.seed)
     sensor_cfg = scenario.sensors
-    sensors = SensorSuite(sensor_cfg, travel, dt)
+    sensors = SensorSuite(sensor_cfg, travel, dt, plant.current_sensor, plant.potentiometer)
     detector = detector_factory(scenario, sensor_cfg, dt) if detector_factory else None
 
     # Setpoints for the whole run, computed once (profiles are pure functions of time).

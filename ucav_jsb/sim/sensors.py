@@ -60,6 +60,7 @@ from numba import njit
 
 from ucav_jsb.config.sensors import SensorConfig, lsb_v
 from ucav_jsb.fields import require_positive
+from ucav_jsb.config.plant import CurrentSensorDeparture, PotentiometerDeparture
 from ucav_jsb.surfaces import SURFACES
 
 __all__ = ["DEFAULT_TRAVEL_RAD", "FLIGHT_STATE_FIELDS", "NOISE_BLOCK_SAMPLES", "Sample",
@@ -150,13 +151,14 @@ class Sample:
 def _measure(buf, current_a, position_rad, flight_state, noise_block, row, consts):
     """One sample into `buf`: [currents | positions] through the quantiser in code units
     (noise added before quantisation, saturation at the end codes), then the flight state
-    with additive noise. consts rows: in_scale, out_scale, code_lo, code_hi. Compiled:
-    numpy's per-call overhead on 20 elements cost ~4 us a sample."""
+    with additive noise. consts rows: in_scale (x the plant's gain), out_scale, code_lo,
+    code_hi, the plant's offset in codes. Compiled: numpy's per-call overhead on 20 elements
+    cost ~4 us a sample."""
     n_s = current_a.shape[0]
     noise = noise_block[row]
     for j in range(2 * n_s):
         x = current_a[j] if j < n_s else position_rad[j - n_s]
-        c = np.rint(x * consts[0, j] + noise[j])
+        c = np.rint(x * consts[0, j] + consts[4, j] + noise[j])
         if c < consts[2, j]:
             c = consts[2, j]
         elif c > consts[3, j]:
@@ -188,7 +190,12 @@ class SensorSuite:
     defaults, determinism and the reused-buffer contract.
     """
 
-    def __init__(self, config: SensorConfig, travel_rad: np.ndarray, dt_s: float) -> None:
+    def __init__(self, config: SensorConfig, travel_rad: np.ndarray, dt_s: float,
+                 current_departure: CurrentSensorDeparture | None = None,
+                 position_departure: PotentiometerDeparture | None = None) -> None:
+        """``current_departure`` / ``position_departure``: the sensors as built (the scenario's
+        ``plant.current_sensor`` / ``plant.potentiometer``): measured = gain x true + offset
+        ahead of the converter. None: as designed."""
         require_positive("dt_s", dt_s)
         travel = np.array(travel_rad, dtype=np.float64)
         if travel.shape != (N_SURFACES,):
@@ -232,8 +239,15 @@ class SensorSuite:
             ]
         )
 
-        self._consts = np.vstack([self._in_scale, self._out_scale, self._code_lo,
-                                  self._code_hi])
+        # The plant's gain and offset act ahead of the converter, in its code units. The
+        # design values (gain 1, offset 0) leave every code exactly as without them.
+        cd = current_departure or CurrentSensorDeparture()
+        pd = position_departure or PotentiometerDeparture()
+        gain = np.concatenate([np.full(N_SURFACES, cd.gain), np.full(N_SURFACES, pd.gain)])
+        offset = np.concatenate([np.full(N_SURFACES, cd.offset_a),
+                                 np.full(N_SURFACES, pd.offset_deg * _DEG)])
+        self._consts = np.vstack([self._in_scale * gain, self._out_scale, self._code_lo,
+                                  self._code_hi, offset * self._in_scale])
         self._noise = np.empty((NOISE_BLOCK_SAMPLES, _N_CHANNELS), dtype=np.float64)
         self._block_index = -1  # no block generated yet
 
