@@ -14,14 +14,17 @@ import hashlib
 import itertools
 import json
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import ConfigDict, Field, ValidationError, WithJsonSchema
+from pydantic import (AfterValidator, ConfigDict, Discriminator, Field, Tag, ValidationError,
+                      WithJsonSchema, model_validator)
+from pydantic.json_schema import SkipJsonSchema
+from pydantic_core import PydanticCustomError
 
-from ucav_jsb.fields import Block, Integer, Seed, StrictModel, _Range
+from ucav_jsb.fields import Block, Integer, Real, Seed, StrictModel, _Range
 
 from .dotted import set_dotted
 from .problems import FILE_PATH, Problem, ScenarioError, problems_from_validation_error
@@ -30,20 +33,102 @@ from .yamlfile import read_yaml as _read_yaml
 
 
 
+_DOTTED_KEY = r"^[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])*)*$"
+
+
+class Normal(StrictModel):
+    """A normal draw: ``{normal: [mean, std]}``."""
+
+    normal: tuple[Real, Annotated[Real, _Range(lo=0.0)]] = Field(
+        description="[mean, standard deviation], in the key's unit")
+
+
+class Uniform(StrictModel):
+    """A uniform draw: ``{uniform: [low, high]}``."""
+
+    uniform: tuple[Real, Real] = Field(description="[low, high], in the key's unit")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Uniform:
+        lo, hi = self.uniform
+        if lo > hi:
+            raise PydanticCustomError("uniform_order", "low must not exceed high (got [{lo}, "
+                                      "{hi}])", {"lo": lo, "hi": hi})
+        return self
+
+
+class Choice(StrictModel):
+    """An equally likely pick: ``{choice: [a, b, ...]}``."""
+
+    choice: Annotated[list[Any], Field(min_length=1)] = Field(
+        description="The values to pick from, each equally likely")
+
+
+def _distribution_kind(v: Any) -> str:
+    if isinstance(v, Mapping) and len(v) == 1:
+        key = next(iter(v))
+        if key in ("normal", "uniform", "choice"):
+            return str(key)
+    return "invalid"
+
+
+def _reject_distribution(v: Any) -> Any:
+    raise PydanticCustomError(
+        "distribution", "must be one of {normal: [mean, std]}, {uniform: [low, high]}, "
+        "{choice: [...]} (got {got})", {"got": repr(v)})
+
+
+Distribution = Annotated[
+    Annotated[Normal, Tag("normal")] | Annotated[Uniform, Tag("uniform")]
+    | Annotated[Choice, Tag("choice")]
+    | Annotated[SkipJsonSchema[Annotated[Any, AfterValidator(_reject_distribution)]],
+                Tag("invalid")],
+    Discriminator(_distribution_kind)]
+"""How one key is drawn, afresh for every case from the case's own random stream."""
+
+# SeedSequence spawn tag of the draws, apart from the case seeds (spawn_key (index,)).
+_DRAW_TAG = 0x4D43
+
+
 class MonteCarlo(StrictModel):
-    """Repeats of every grid point, each with its own seed drawn from ``seed``."""
+    """Repeats of every grid point, each with its own seed drawn from ``seed``, and keys drawn
+    from distributions."""
 
     runs: Annotated[Integer, _Range(1, 100000)] = Field(
         1, description="Repeats of every grid point [-]."
     )
     seed: Seed = Field(0, description="Root seed the case seeds are drawn from [-].")
+    vary: Annotated[dict[str, Distribution], WithJsonSchema({
+        "type": "object",
+        "description": "Dotted scenario keys (e.g. plant.hinge_scale.elevator_left) drawn "
+        "for every case: {normal: [mean, std]}, {uniform: [low, high]} or {choice: [...]}.",
+        "patternProperties": {_DOTTED_KEY: {"description": "The key's distribution.",
+                                            "anyOf": [m.model_json_schema()
+                                                      for m in (Normal, Uniform, Choice)]}},
+        "additionalProperties": False})] = Field(default_factory=dict)
+
+
+def draw(dist: Normal | Uniform | Choice, rng: np.random.Generator) -> Any:
+    """One value of a distribution (plain Python types, JSON-safe)."""
+    if isinstance(dist, Normal):
+        return float(rng.normal(*dist.normal))
+    if isinstance(dist, Uniform):
+        return float(rng.uniform(*dist.uniform))
+    return copy.deepcopy(dist.choice[int(rng.integers(len(dist.choice)))])
+
+
+def case_draws(root_seed: int, index: int, vary: Mapping[str, Any]) -> dict[str, Any]:
+    """The drawn values of case ``index``: one draw per key in file order, from the case's
+    own stream, so they depend on neither the executor nor the worker count."""
+    rng = np.random.default_rng(np.random.SeedSequence(root_seed,
+                                                       spawn_key=(index, _DRAW_TAG)))
+    return {k: draw(d, rng) for k, d in vary.items()}
 
 
 # The base scenario is validated per case (after the grid values are set), not here; the
 # schema still shows its keys: sweep_json_schema points this branch at the scenario schema.
 _INLINE_BASE = {"type": "object", "title": "inline scenario"}
 _InlineBase = Annotated[dict[str, Any], WithJsonSchema(_INLINE_BASE)]
-_DOTTED_KEY = r"^[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])*)*$"
 _Grid = Annotated[
     dict[str, Annotated[list[Any], Field(min_length=1)]],
     WithJsonSchema({
@@ -85,16 +170,22 @@ def _usable_part(data: Mapping[str, Any], err: ValidationError) -> SweepFile | N
         return None
     kept: dict[str, Any] = dict(data)
     grid = dict(kept["grid"]) if isinstance(kept.get("grid"), Mapping) else None
+    mc = dict(kept["monte_carlo"]) if isinstance(kept.get("monte_carlo"), Mapping) else None
+    vary = dict(mc["vary"]) if mc is not None and isinstance(mc.get("vary"), Mapping) else None
     for e in err.errors():
         loc = e["loc"]
         if not loc:
             return None
         if loc[0] == "grid" and grid is not None and len(loc) > 1:
             grid.pop(loc[1], None)
+        elif loc[:2] == ("monte_carlo", "vary") and vary is not None and len(loc) > 2:
+            vary.pop(loc[2], None)
         else:
             kept.pop(loc[0], None)
     if grid is not None and "grid" in kept:
         kept["grid"] = grid
+    if vary is not None and "monte_carlo" in kept:
+        kept["monte_carlo"] = {**mc, "vary": vary}
     try:
         return SweepFile.model_validate(kept)
     except ValidationError:
@@ -113,11 +204,9 @@ def sweep_json_schema() -> dict[str, Any]:
     return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema, "$defs": defs}
 
 
-class SweepError(Exception):
-    def __init__(self, problems: list[Problem], source: Path | None = None):
-        self.problems = problems
-        self.source = source
-        super().__init__("\n".join(str(p) for p in problems))
+class SweepError(ScenarioError):
+    """A sweep that cannot be used; ``problems`` lists every problem found (its cases'
+    included), as ScenarioError does."""
 
 
 @dataclass(frozen=True)
@@ -146,6 +235,12 @@ class Sweep:
     grid_keys: list[str]
     root_seed: int
     runs: int
+    varied_keys: list[str] = field(default_factory=list)  # drawn by monte_carlo.vary
+
+    @property
+    def value_keys(self) -> list[str]:
+        """Every key a case sets: the grid's, then the drawn ones (summary.csv columns)."""
+        return [*self.grid_keys, *self.varied_keys]
 
     def cases(self) -> list[Case]:
         """The cases in index order (a copy of the list; the cases themselves are frozen)."""
@@ -205,6 +300,10 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
     axes = [list(v) for v in grid.values()]
     mc = spec.monte_carlo if spec is not None else MonteCarlo()
     runs, root_seed = mc.runs, mc.seed
+    for k in mc.vary:
+        if k in grid:
+            problems.append(Problem(f"monte_carlo.vary.{k}", "is also a grid key: a key is "
+                                    "either swept or drawn"))
 
     name = (spec.name if spec is not None else None) or name_default
     cases: list[Case] = []
@@ -217,13 +316,16 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
             for run in range(runs):
                 d = copy.deepcopy(base_dict)
                 values = dict(zip(keys, combo))
+                drawn = case_draws(root_seed, index, mc.vary)
                 case_problems: list[Problem] = []
-                for k, v in values.items():
-                    try:
-                        set_dotted(d, k, copy.deepcopy(v))
-                    except ScenarioError as exc:
-                        case_problems += [Problem(f"grid.{p.path}", p.message)
-                                          for p in exc.problems]
+                for where, vals in (("grid", values), ("monte_carlo.vary", drawn)):
+                    for k, v in vals.items():
+                        try:
+                            set_dotted(d, k, copy.deepcopy(v))
+                        except ScenarioError as exc:
+                            case_problems += [Problem(f"{where}.{p.path}", p.message)
+                                              for p in exc.problems]
+                values.update(drawn)
                 seed = case_seed(root_seed, index)
                 d.setdefault("sensors", {})
                 if isinstance(d["sensors"], dict):
@@ -249,7 +351,7 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
                 index += 1
     if problems:
         raise SweepError(problems, source)
-    return Sweep(name, source, cases, keys, root_seed, runs)
+    return Sweep(name, source, cases, keys, root_seed, runs, list(mc.vary))
 
 
 def _short(v: Any) -> str:
