@@ -2,8 +2,20 @@
 aircraft's actuators file ``aircraft/NAME/actuators.yaml`` (``ActuatorsFile``, travel in
 degrees, PID gains optional).
 
-The physics these numbers drive, and the gain rule used when a surface gives no PID gains,
-live in ``ucav_jsb.sim.actuator``.
+The physics these numbers drive live in ``ucav_jsb.sim.actuator``; the gain rule used when a
+surface gives no PID gains in ``ucav_jsb.design.actuator_design.suggest_gains``.
+
+Back-EMF constant. The paper prints C_e = 0.4878 beside C_m = 4.6582 N m/A; the 0.4878 is in
+V/(r/min), the unit motor data sheets use for it: 0.4878 V/(r/min) x 60/(2 pi) (r/min per
+rad/s) = 4.6582 V s/rad (4.65815 from the four printed figures), its C_m. An ideal motor must
+have C_e = C_m in SI, because the electrical power converted, C_e omega I, is the mechanical
+power produced, C_m I omega. Read as 0.4878 V s/rad, the back-EMF is 9.55x too weak: no-load
+rates come out 9.55x too high and the rig creates energy. C_e stays a separate field (a
+measured motor may differ slightly), but its default is the SI value.
+
+The friction and load-motor fields of ``ActuatorParams`` are truth-side plant properties (the
+rig's servo and its load torque motor), all off by default; the actuators file holds the
+nominal design, which is what the detector reads, so it has none of them.
 """
 
 from __future__ import annotations
@@ -16,6 +28,12 @@ from pydantic_core import PydanticCustomError
 
 from ucav_jsb.fields import Block, Quantity, StrictModel, _Range, non_negative, positive
 from ucav_jsb.surfaces import SURFACES
+
+# The paper's C_e, 0.4878 V/(r/min), is 0.4878 x 60/(2 pi) = 4.65815 V s/rad (one rad/s is
+# 60/(2 pi) r/min): its torque constant 4.6582 N m/A within the printed precision (0.4878 +-
+# 0.00005 spans 4.6577..4.6586). The default takes C_e = C_m exactly, the ideal motor, so the
+# model neither creates nor loses energy in the conversion.
+PAPER_CM_NM_PER_A = 4.6582
 
 
 # Travel beyond a right angle is not a control surface; it is almost certainly a deg/rad slip.
@@ -34,15 +52,18 @@ DerivativeTau = Annotated[Quantity, positive("s")]
 class MotorConstants(StrictModel):
     """DC torque motor constants, SI. Defaults are the paper's measured rig motor.
 
-    The paper gives C_e and C_m separately and they differ (an ideal SI motor would have them
-    equal); both are used as measured.
+    C_e defaults to the paper's 0.4878 V/(r/min) converted to SI, 4.6582 V s/rad = C_m (see
+    the module docstring): power balance U I = R_a I^2 + d(L I^2/2)/dt + C_m I omega holds
+    only with C_e = C_m.
     """
 
     ce_v_s_per_rad: Annotated[Quantity, positive("V s/rad")] = Field(
-        0.4878, description="Back-EMF constant C_e [V s/rad]."
+        PAPER_CM_NM_PER_A,
+        description="Back-EMF constant C_e [V s/rad]; the paper's 0.4878 V/(r/min) is 4.6582 "
+                    "V s/rad, equal to C_m as an ideal motor's must be.",
     )
     cm_nm_per_a: Annotated[Quantity, positive("N m/A")] = Field(
-        4.6582, description="Torque constant C_m [N m/A]."
+        PAPER_CM_NM_PER_A, description="Torque constant C_m [N m/A]."
     )
     ra_ohm: Annotated[Quantity, positive("ohm")] = Field(
         13.0, description="Armature resistance R_a [ohm]."
@@ -62,6 +83,12 @@ _DESCRIPTIONS = {
     "ki_v_per_rad_s": "PID integral gain; 0 leaves a steady error under load [V/(rad s)].",
     "kd_v_s_per_rad": "PID derivative gain, on the measured deflection [V s/rad].",
     "derivative_tau_s": "Time constant of the derivative filter [s].",
+    "coulomb_friction_nm": "Coulomb (dry) friction torque on the motor shaft, static = kinetic "
+                           "[N m, motor side]; 0: none.",
+    "viscous_friction_nm_s": "Viscous friction on the motor shaft, torque per unit motor speed "
+                             "[N m s/rad, motor side]; 0: none.",
+    "load_motor_lag_s": "Time constant of the load torque motor's first-order lag between the "
+                        "simulated hinge moment and the torque the servo feels [s]; 0: ideal.",
 }
 
 
@@ -90,6 +117,19 @@ class ActuatorParams(StrictModel):
     ki_v_per_rad_s: Ki = _described("ki_v_per_rad_s")
     kd_v_s_per_rad: Kd = _described("kd_v_s_per_rad")
     derivative_tau_s: DerivativeTau = _described("derivative_tau_s")
+    # Truth-side plant properties, off by default (the paper neglects friction and, for the
+    # Python servo, the load motor): a scenario's plant block sets them per surface.
+    coulomb_friction_nm: Annotated[Quantity, non_negative("N m")] = Field(
+        0.0, description=_DESCRIPTIONS["coulomb_friction_nm"])
+    viscous_friction_nm_s: Annotated[Quantity, non_negative("N m s/rad")] = Field(
+        0.0, description=_DESCRIPTIONS["viscous_friction_nm_s"])
+    load_motor_lag_s: Annotated[Quantity, non_negative("s")] = Field(
+        0.0, description=_DESCRIPTIONS["load_motor_lag_s"])
+
+    def replaced(self, **changes: Any) -> ActuatorParams:
+        """A copy with `changes` applied and validated again (``model_copy`` would not
+        validate): how a scenario's plant block puts friction or a load lag on a surface."""
+        return type(self).model_validate({**self.model_dump(), **changes})
 
     @property
     def equivalent_inertia_kgm2(self) -> float:
@@ -104,7 +144,8 @@ class ActuatorParams(StrictModel):
 
     @property
     def no_load_rate_rad_s(self) -> float:
-        """Surface rate at full supply with no load, where back-EMF eats the whole supply."""
+        """Surface rate at full supply with no load and no friction, where the back-EMF eats the
+        whole supply: U / (C_e N)."""
         return self.supply_v / (self.motor.ce_v_s_per_rad * self.gear_ratio)
 
     @property

@@ -1,5 +1,6 @@
-"""Actuator design tools: the PID gains that give every surface one loop shape, the linear
-closed loop and its bandwidth, and step-response metrics through the sampled bank itself.
+"""Actuator design tools: the PID gains that give every surface one loop shape (10 Hz, PI on
+the full motor model, the back-EMF as the speed feedback), the linear closed loop and its
+bandwidth, and step-response metrics through the sampled bank itself.
 
 Used by scripts/size_actuators.py (which writes aircraft/ucav/actuators.yaml), by the
 actuators file for a surface given without gains, and by the tests; the lockstep itself only
@@ -93,10 +94,22 @@ def closed_loop_bandwidth_hz(params: ActuatorParams) -> float:
 # ---------------------------------------------------------------------------------------------
 
 # Target loop shape, identical for every surface (see suggest_gains).
-_SHAPE_OMEGA_RAD_S = 2.0 * math.pi * 10.0
-_SHAPE_ZETA = 0.9
-_SHAPE_INTEGRAL_POLE_RATIO = 0.05
+_SHAPE_BANDWIDTH_HZ = 10.0
+_SHAPE_INTEGRAL_ZERO_RATIO = 0.05
 _SHAPE_TAU_S = 0.002
+
+
+def _reference_loop_gain(
+    gear_ratio: float, motor: MotorConstants, inductance_h: float, j_eq_kgm2: float,
+    kp: float, ki: float, f_hz: float,
+) -> float:
+    # |delta/delta_cmd| of the PI loop on the full motor (with L), from the transfer function
+    # rather than the state space closed_loop_bandwidth_hz uses, so each checks the other.
+    s = 2j * math.pi * f_hz
+    cm, ce = motor.cm_nm_per_a, motor.ce_v_s_per_rad
+    plant = cm / (gear_ratio * s * ((inductance_h * s + motor.ra_ohm) * j_eq_kgm2 * s + cm * ce))
+    loop = plant * (kp + ki / s)
+    return abs(loop / (1.0 + loop))
 
 
 def suggest_gains(
@@ -105,47 +118,62 @@ def suggest_gains(
     inductance_h: float = 0.02,
     surface_inertia_kgm2: float = 0.3,
 ) -> tuple[float, float, float, float]:
-    """PID gains (kp V/rad, ki V/(rad s), kd V s/rad, tau s) giving every surface one loop shape.
+    """PID gains (kp V/rad, ki V/(rad s), kd V s/rad, tau s) giving every surface one loop shape:
+    a -3 dB bandwidth of exactly 10 Hz for delta/delta_cmd, PI zero at 0.05 of it, no D.
 
-    Rule: pole placement on the reduced plant. Neglecting L (the electrical pole R_a/L, 650
-    rad/s for the example surface, sits well above the loop) the surface answers voltage as
+    The plant, on the full model with L (C_e = C_m):
 
-        delta/U = g / (s (T_m s + 1)),   g = 1/(N C_e),   T_m = R_a J_eq/(C_e C_m),
+        delta/U = C_m / (N s (L J_eq s^2 + R_a J_eq s + C_e C_m)),   J_eq = J_m + J_s/N^2,
 
-    with J_eq = J_m + J_surface/N^2. With U = Kp e + Ki/s e - Kd s delta the closed loop is
+    an integrator 1/(N C_e s) -- the motor turns at U/C_e -- followed by the electromechanical
+    pair w_n = sqrt(C_e C_m/(L J_eq)) ~ 400 rad/s, zeta = (R_a/2) sqrt(J_eq/(L C_e C_m)) ~ 0.8:
+    well damped and six times above a 10 Hz loop. The back-EMF is already the loop's speed
+    feedback. Pole placement on the reduced plant (L neglected) for 10 Hz, zeta 0.9 asks for a
+    negative Kd, i.e. positive speed feedback cancelling part of the back-EMF; the motor's own
+    damping exceeds what the target needs. So Kd = 0: the derivative term is not clamped off,
+    it is not wanted (any Kd > 0 only adds damping the loop does not need and slows it).
 
-        T_m s^3 + (1 + g Kd) s^2 + g Kp s + g Ki = 0,
+    Rule: Ki = Kp w_i with w_i = 0.05 x 2 pi x 10 Hz fixed, and Kp solved numerically (brentq)
+    on the full model so that |T(j 2 pi 10 Hz)| = 1/sqrt(2). The solution is Kp ~ 0.75 N C_e
+    x 2 pi 10 Hz: the loop gain Kp/(N C_e) ~ 47 rad/s is nearly the same for every gear, and
+    J_eq varies little (J_m dominates), so every surface gets the same loop: bandwidth 10 Hz,
+    ~5.4 % overshoot, 10-90 % rise ~31 ms, 2 % settling ~0.42 s (the integral dipole's tail).
 
-    matched to (s + p)(s^2 + 2 zeta w s + w^2) with w = 2 pi 10 Hz, zeta = 0.9, p = 0.05 w:
+    Why the integral zero is slow: P acts on the error, so delta/delta_cmd carries the PI zero
+    w_i, which always lies below the slow closed-loop pole it pairs with; at 0.05 of the
+    bandwidth the pair is a near-cancelling dipole that costs ~5 % overshoot. A faster
+    integrator buys faster load-error recovery with more overshoot (0.2 gives ~18 %). Load
+    errors therefore decay with time constant ~1/w_i (~0.3 s); the holding current itself
+    settles with the fast poles.
 
-        Kp = T_m (w^2 + 2 zeta w p)/g,  Ki = T_m p w^2/g,  Kd = (T_m (p + 2 zeta w) - 1)/g.
+    Linear range: U = Kp e saturates at e = U_max/Kp ~ (no-load rate)/(47 rad/s), so a step
+    larger than that is slew-limited at the no-load rate U_max/(N C_e).
 
-    So gains scale as N C_e T_m(N) and every surface, whatever its gear, gets the same
-    closed-loop poles, hence the same bandwidth and overshoot. tau = 2 ms for all: two samples
-    at 1 ms and five times above the ~100 rad/s crossover.
-
-    Why the integral pole is slow: P acts on the error, so delta/delta_cmd carries the PI zero
-    Ki/Kp, and for this loop 1/zero = sum of 1/pole: the zero always lies below the slowest
-    pole. Placing the integral pole at 0.05 w makes it a near-cancelling dipole that costs
-    ~6 % overshoot; a faster integrator buys faster load-error recovery with more overshoot
-    (p = 0.2 w already gives ~17 %). Load errors therefore decay with time constant 1/p
-    (~0.3 s); the holding current itself settles with the fast poles.
+    tau = 2 ms for all, two samples at 1 ms; it filters only a Kd set by hand. Designed on the
+    nominal motor: truth-side friction and load lag are not part of the design.
     """
     require_positive("gear_ratio", gear_ratio)
     require_positive("inductance_h", inductance_h)
     if not surface_inertia_kgm2 >= 0.0:
         raise ValueError(f"surface_inertia_kgm2 must be >= 0, got {surface_inertia_kgm2!r}")
     j_eq = motor.jm_kgm2 + surface_inertia_kgm2 / gear_ratio**2
-    t_m = motor.ra_ohm * j_eq / (motor.ce_v_s_per_rad * motor.cm_nm_per_a)
-    g = 1.0 / (gear_ratio * motor.ce_v_s_per_rad)
-    w, zeta = _SHAPE_OMEGA_RAD_S, _SHAPE_ZETA
-    p = _SHAPE_INTEGRAL_POLE_RATIO * w
-    kp = t_m * (w * w + 2.0 * zeta * w * p) / g
-    ki = t_m * p * w * w / g
-    kd = (t_m * (p + 2.0 * zeta * w) - 1.0) / g
-    # Negative only if the motor alone is already better damped than the target shape.
-    kd = max(kd, 0.0)
-    return kp, ki, kd, _SHAPE_TAU_S
+    w_i = _SHAPE_INTEGRAL_ZERO_RATIO * 2.0 * math.pi * _SHAPE_BANDWIDTH_HZ
+    # Kp in units of the integrator gain: k = 1 gives a loop gain of 2 pi 10 Hz in rad/s.
+    kp_unit = gear_ratio * motor.ce_v_s_per_rad * 2.0 * math.pi * _SHAPE_BANDWIDTH_HZ
+
+    def excess(k: float) -> float:
+        kp = k * kp_unit
+        return _reference_loop_gain(gear_ratio, motor, inductance_h, j_eq, kp, kp * w_i,
+                                    _SHAPE_BANDWIDTH_HZ) ** 2 - 0.5
+
+    import scipy.optimize  # here, not at module level: it costs every sweep worker 0.13 s
+
+    # |T| at the target frequency rises monotonically with the loop gain over this bracket
+    # (0.1x to 3x the ideal-integrator value); a motor whose electromechanical pair sits too
+    # close to 10 Hz to reach it has no root here and raises.
+    k = scipy.optimize.brentq(excess, 0.1, 3.0, xtol=1e-12)
+    kp = k * kp_unit
+    return kp, kp * w_i, 0.0, _SHAPE_TAU_S
 
 
 def step_response_metrics(

@@ -1,25 +1,45 @@
-"""Servo actuator loop per control surface: DC torque motor, gear, position PID, stops.
+"""Servo actuator loop per control surface: DC torque motor, gear, position PID, stops, and
+(truth side, off by default) shaft friction and the rig's load torque motor.
 
 This is the truth side of the paper's rig (section 3.2): a DC torque motor drives the surface
 through a gear of ratio N, closed by a position-feedback PID without speed feedback, fed from a
-limited supply voltage, with mechanical travel stops. Friction is neglected, as in the paper.
+limited supply voltage, with mechanical travel stops. The paper neglects friction; here it is
+optional (``coulomb_friction_nm``, ``viscous_friction_nm_s``, both 0 by default).
 
 Motor-side equations (omega_m motor speed, theta_m motor angle, delta = theta_m / N):
 
-    L dI/dt        = U - R_a I - C_e omega_m
-    J_eq domega_m/dt = C_m I - H / N          J_eq = J_m + J_surface / N^2
-    dtheta_m/dt    = omega_m
+    L dI/dt          = U - R_a I - C_e omega_m
+    J_eq domega_m/dt = C_m I - b omega_m - T_c - H_f / N      J_eq = J_m + J_surface / N^2
+    dtheta_m/dt      = omega_m
+    tau_L dH_f/dt    = H - H_f                                (H_f = H when tau_L = 0)
+
+C_e = C_m = 4.6582 in SI (the paper's C_e is 0.4878 V/(r/min), see ``ucav_jsb.config.actuators``):
+then the electrical power converted, C_e omega_m I, is the mechanical power C_m I omega_m, and
+U I = R_a I^2 + d(L I^2/2)/dt + d(J_eq omega_m^2/2)/dt + (H_f/N) omega_m + b omega_m^2
++ T_c omega_m holds at every instant (tests/test_actuator_energy.py checks it on the bank).
 
 H is the hinge moment on the surface in the load convention: positive H opposes positive
-deflection, so holding a steady deflection draws I = H / (N C_m). That is the signal the
-detector reads.
+deflection, so holding a steady deflection draws I = H / (N C_m) (friction off). That is the
+signal the detector reads. H_f is the torque the servo feels: the paper's rig loaded its servo
+with a load torque motor that follows the simulated hinge moment "with a certain dynamic
+process", modelled as a first-order lag of time constant tau_L = ``load_motor_lag_s``.
 
-Discretisation: the motor is linear between controller updates, so it is stepped with the
-exact zero-order-hold map of [I, omega, delta] for inputs [U, H] held over dt (matrix
-exponential of the augmented system, computed once per surface). The controller is sampled:
-U is computed from the state at the start of each step and held for the step, as a digital
-servo amplifier does. Only the voltage clip and the stops are nonlinear; they act between
-steps.
+Friction, motor side: viscous b omega_m, and Coulomb T_c, set-valued at rest. While the shaft
+turns, T_c = F_c sign(omega_m) opposes it; at rest it sticks, T_c balancing the driving torque
+C_m I - H_f/N, as long as that stays within +-F_c (static = kinetic friction, no separate
+breakaway level). So a resting shaft never chatters and friction never does positive work.
+
+Discretisation: between controller updates the model is linear in each friction mode, so it is
+stepped with the exact zero-order-hold map of [I, omega, delta, H_f] for inputs [U, H, T_c]
+held over dt (matrix exponential of the augmented system, computed once per surface). JSBSim's
+H is held over the step; the load motor's H_f moves continuously inside it. The controller is
+sampled: U is computed from the state at the start of each step and held for the step, as a
+digital servo amplifier does. With Coulomb friction the mode can change inside a step (the
+shaft comes to rest, or breaks away); the step is then split at that instant, found to
+dt/2^24 by bisection over exact maps of dt/2, dt/4, ... (a linear time-invariant system with
+held inputs composes those exactly), and each piece is stepped in its own mode: turning
+(T_c = F_c sign of the motion), or stuck (omega = 0, the locked-rotor current
+L dI/dt = U - R_a I). Only the voltage clip, the stops and the friction modes are nonlinear.
 
 Controller, per step k (e = delta_cmd - delta, delta_cmd clipped to the travel):
 
@@ -71,13 +91,14 @@ __all__ = [
 # ---------------------------------------------------------------------------------------------
 
 def _motor_matrices(p: ActuatorParams) -> tuple[np.ndarray, np.ndarray]:
-    """Continuous A, B of x = [I, omega_m, theta_m], u = [U, H] (motor side)."""
+    """Continuous A, B of x = [I, omega_m, theta_m], u = [U, H] (motor side): the turning
+    motor with viscous friction and an ideal load (the linear-analysis model)."""
     m = p.motor
     L, J, N = p.inductance_h, p.equivalent_inertia_kgm2, p.gear_ratio
     a = np.array(
         [
             [-m.ra_ohm / L, -m.ce_v_s_per_rad / L, 0.0],
-            [m.cm_nm_per_a / J, 0.0, 0.0],
+            [m.cm_nm_per_a / J, -p.viscous_friction_nm_s / J, 0.0],
             [0.0, 1.0, 0.0],
         ]
     )
@@ -85,22 +106,50 @@ def _motor_matrices(p: ActuatorParams) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
+def _plant_matrices(p: ActuatorParams) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous A (4x4), B (4x3) of x = [I, omega_m, theta_m, H_f], u = [U, H, T_c], motor
+    side, T_c the Coulomb torque opposing the motion. With no load lag H_f is H itself: the
+    motor then feels the input H, and H_f's row only copies it (see _zoh)."""
+    a_m, b_m = _motor_matrices(p)
+    J, N, tau_l = p.equivalent_inertia_kgm2, p.gear_ratio, p.load_motor_lag_s
+    a = np.zeros((4, 4))
+    b = np.zeros((4, 3))
+    a[:3, :3] = a_m
+    b[:3, 0] = b_m[:, 0]
+    b[1, 2] = -1.0 / J
+    if tau_l > 0.0:
+        a[1, 3] = -1.0 / (N * J)
+        a[3, 3] = -1.0 / tau_l
+        b[3, 1] = 1.0 / tau_l
+    else:
+        b[:3, 1] = b_m[:, 1]
+    return a, b
+
+
 Rhs = Callable[[float, np.ndarray, float, float], np.ndarray]
 
 
 def continuous_rhs(params: ActuatorParams) -> Rhs:
-    """f(t, x, U, H) -> dx/dt for x = [I (A), omega_m (rad/s), theta_m (rad)], motor side.
+    """f(t, x, U, H) -> dx/dt for x = [I (A), omega_m (rad/s), theta_m (rad)], motor side, and
+    a fourth state H_f (N m, the felt hinge moment) when ``load_motor_lag_s`` > 0.
 
     Written out from the equations rather than from the matrices the bank discretises, so a
-    solve_ivp run on it checks the discretisation independently. No stops, no voltage clip.
+    solve_ivp run on it checks the discretisation independently. Viscous friction included;
+    no Coulomb friction (set-valued at rest: checked against closed forms instead), no stops,
+    no voltage clip.
     """
     m = params.motor
     ra, ce, cm = m.ra_ohm, m.ce_v_s_per_rad, m.cm_nm_per_a
     L, J, N = params.inductance_h, params.equivalent_inertia_kgm2, params.gear_ratio
+    b, tau_l = params.viscous_friction_nm_s, params.load_motor_lag_s
 
     def rhs(t: float, x: np.ndarray, u_v: float, h_nm: float) -> np.ndarray:
-        i_a, omega, _theta = x
-        return np.array([(u_v - ra * i_a - ce * omega) / L, (cm * i_a - h_nm / N) / J, omega])
+        i_a, omega = x[0], x[1]
+        felt = x[3] if tau_l > 0.0 else h_nm
+        dx = [(u_v - ra * i_a - ce * omega) / L, (cm * i_a - b * omega - felt / N) / J, omega]
+        if tau_l > 0.0:
+            dx.append((h_nm - felt) / tau_l)
+        return np.array(dx)
 
     return rhs
 
@@ -109,39 +158,63 @@ def continuous_rhs(params: ActuatorParams) -> Rhs:
 # The bank: all surfaces, stepped in lockstep
 # ---------------------------------------------------------------------------------------------
 
-def _surface_coefficients(p: ActuatorParams, dt_s: float) -> tuple[float, ...]:
-    """Exact ZOH map in surface coordinates, and the sampled PID constants, for one surface."""
-    a_m, b_m = _motor_matrices(p)
-    aug = np.zeros((5, 5))
-    aug[:3, :3] = a_m
-    aug[:3, 3:] = b_m
-    phi = scipy.linalg.expm(aug * dt_s)
-    ad, bd = phi[:3, :3], phi[:3, 3:]
-    # Surface coordinates [I, omega_m/N, theta_m/N]: the hot loop then never divides by N.
-    t = np.diag([1.0, 1.0 / p.gear_ratio, 1.0 / p.gear_ratio])
+# A step that changes friction mode is split at the change, located to dt / 2**_SPLIT_BITS by
+# bisection over exact maps of dt * 2**(b - _SPLIT_BITS), b = 0.._SPLIT_BITS: 60 ps at 1 ms,
+# far below anything the 1 ms loop resolves, for 25 small maps per surface.
+_SPLIT_BITS = 24
+
+# Control and scalar physics constants per surface, columns of the coefficient array.
+_C_KP, _C_KI, _C_KD, _C_FA, _C_FB, _C_VMAX, _C_TRAV, _C_DT, _C_N, _C_CM, _C_FC = range(11)
+_N_CTRL = 11
+
+
+def _zoh(p: ActuatorParams, t_s: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Exact ZOH map over t_s in surface coordinates [I, omega_m/N, theta_m/N, H_f] for held
+    [U, H, T_c], and the locked-rotor current map (omega = 0: L dI/dt = U - R_a I)."""
+    a_c, b_c = _plant_matrices(p)
+    aug = np.zeros((7, 7))
+    aug[:4, :4] = a_c
+    aug[:4, 4:] = b_c
+    phi = scipy.linalg.expm(aug * t_s)
+    ad, bd = phi[:4, :4], phi[:4, 4:]
+    if p.load_motor_lag_s == 0.0:
+        ad[3, :] = 0.0
+        bd[3, :] = (0.0, 1.0, 0.0)
+    # Surface coordinates: the hot loop then never divides by N.
+    t = np.diag([1.0, 1.0 / p.gear_ratio, 1.0 / p.gear_ratio, 1.0])
     ad = t @ ad @ np.linalg.inv(t)
     bd = t @ bd
-    # theta feeds nothing and passes through with gain 1 (a[:, 2] = e3 exactly); the loop
-    # relies on that structure, so assert it rather than silently drop terms.
-    assert abs(ad[0, 2]) < 1e-12 and abs(ad[1, 2]) < 1e-12 and abs(ad[2, 2] - 1.0) < 1e-12
+    # theta feeds nothing and passes through with gain 1; the stop and stuck logic rely on
+    # that structure, so assert it rather than silently drop terms.
+    assert np.all(np.abs(ad[[0, 1, 3], 2]) < 1e-12) and abs(ad[2, 2] - 1.0) < 1e-12
+    r, L = p.motor.ra_ohm, p.inductance_h
+    lock_a = math.exp(-r * t_s / L)
+    return ad, bd, lock_a, (1.0 - lock_a) / r
+
+
+def _surface_coefficients(
+    p: ActuatorParams, dt_s: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For one surface: control constants, and per split level b the ZOH maps (phi, gamma)
+    and the locked-rotor current map over dt * 2**(b - _SPLIT_BITS); level _SPLIT_BITS is the
+    whole step. Levels below it are only used with Coulomb friction, so only then computed."""
     m = p.motor
-    # Locked rotor at a stop: omega = 0, L dI/dt = U - R_a I, exactly discretised.
-    lock_a = math.exp(-m.ra_ohm * dt_s / p.inductance_h)
-    lock_b = (1.0 - lock_a) / m.ra_ohm
     # Backward-Euler filtered derivative of s/(tau s + 1): stays a true derivative estimate
     # for any tau/dt (tends to the backward difference as tau -> 0), unlike the pole-matched
     # form whose gain collapses to dt/tau of it.
     tau = p.derivative_tau_s
-    f_a = tau / (tau + dt_s)
-    f_b = 1.0 / (tau + dt_s)
-    return (
-        p.kp_v_per_rad, p.ki_v_per_rad_s, p.kd_v_s_per_rad, f_a, f_b, p.supply_v, p.travel_rad,
-        float(ad[0, 0]), float(ad[0, 1]), float(ad[1, 0]), float(ad[1, 1]),
-        float(ad[2, 0]), float(ad[2, 1]),
-        float(bd[0, 0]), float(bd[0, 1]), float(bd[1, 0]), float(bd[1, 1]),
-        float(bd[2, 0]), float(bd[2, 1]),
-        lock_a, lock_b, dt_s,
-    )
+    ctrl = np.array([
+        p.kp_v_per_rad, p.ki_v_per_rad_s, p.kd_v_s_per_rad, tau / (tau + dt_s),
+        1.0 / (tau + dt_s), p.supply_v, p.travel_rad, dt_s, p.gear_ratio, m.cm_nm_per_a,
+        p.coulomb_friction_nm,
+    ])
+    levels = _SPLIT_BITS + 1
+    phi = np.zeros((levels, 4, 4))
+    gam = np.zeros((levels, 4, 3))
+    lock = np.zeros((levels, 2))
+    for b in range(levels) if p.coulomb_friction_nm > 0.0 else (_SPLIT_BITS,):
+        phi[b], gam[b], lock[b, 0], lock[b, 1] = _zoh(p, dt_s * 2.0 ** (b - _SPLIT_BITS))
+    return ctrl, phi, gam, lock
 
 
 def _as_vector(value: object, n: int, name: str) -> np.ndarray:
@@ -155,17 +228,24 @@ def _as_vector(value: object, n: int, name: str) -> np.ndarray:
     return arr
 
 
+def _read_only(view: np.ndarray) -> np.ndarray:
+    view.flags.writeable = False
+    return view
+
+
 class ActuatorBank:
     """All surfaces' servo loops, stepped together once per dt.
 
-    State lives in one (7, n) array stepped by a compiled kernel (numba): ~0.5 us a step for
+    State lives in one (8, n) array stepped by a compiled kernel (numba): ~0.5 us a step for
     five surfaces, against ~5 us for a pure-Python scalar loop and ~20 us for numpy ufuncs.
-    The readable arrays are views of that state:
+    The readable arrays are read-only views of that state, at the end of the step just taken:
 
     - ``position_rad``: surface deflection delta, clipped to the stops.
     - ``rate_rad_s``: surface rate omega_m / N.
     - ``current_a``: armature current I.
     - ``voltage_v``: armature voltage U held over the step just taken.
+    - ``felt_hinge_nm``: the hinge moment the servo feels through the load motor, H_f (= the
+      last H given when ``load_motor_lag_s`` is 0).
 
     Commands are clipped to the travel, as a servo amplifier's software limit does: it keeps
     the loop from stalling into a stop at full current with the integrator wound up.
@@ -189,7 +269,12 @@ class ActuatorBank:
         self.params: tuple[ActuatorParams, ...] = tuple(params)
         self.dt_s = float(dt_s)
         self.n = n
-        self._coef = [_surface_coefficients(p, self.dt_s) for p in params]
+        coefs = [_surface_coefficients(p, self.dt_s) for p in params]
+        self._ctrl = np.array([c[0] for c in coefs])
+        self._phi = np.array([c[1] for c in coefs])
+        self._gam = np.array([c[2] for c in coefs])
+        self._lock = np.array([c[3] for c in coefs])
+        self._work = np.zeros((4, 4))
 
         pos0 = np.zeros(n) if initial_position_rad is None else _as_vector(
             initial_position_rad, n, "initial_position_rad")
@@ -200,7 +285,8 @@ class ActuatorBank:
             raise ValueError("initial_position_rad lies beyond a surface's travel")
 
         # Equilibrium: omega = 0, I = H/(N C_m), and U = R_a I supplied by the integrator alone
-        # (e = 0, derivative 0), so the first step changes nothing.
+        # (e = 0, derivative 0), so the first step changes nothing (a resting shaft with no net
+        # torque sticks, whatever its Coulomb friction).
         i0 = [float(h) / (p.gear_ratio * p.motor.cm_nm_per_a) for h, p in zip(hinge0, params)]
         u0 = [p.motor.ra_ohm * i for i, p in zip(i0, params)]
         z0 = []
@@ -212,40 +298,141 @@ class ActuatorBank:
             z0.append(u / p.ki_v_per_rad_s if u != 0.0 else 0.0)
 
         # State rows: current I, rate omega_m/N, position, previous position, filtered
-        # derivative, integrator, voltage -- one column per surface, updated in place by the
-        # compiled kernel (per-call numpy overhead on 5 elements cost more than the physics).
-        self._coef_arr = np.array(self._coef, dtype=np.float64)
-        self._state = np.zeros((7, n))
+        # derivative, integrator, voltage, felt hinge moment -- one column per surface, updated
+        # in place by the compiled kernel (per-call numpy overhead on 5 elements cost more than
+        # the physics).
+        self._state = np.zeros((8, n))
         st = self._state
         st[0] = i0
         st[2] = pos0
         st[3] = pos0
         st[5] = z0
         st[6] = u0
-        self.current_a = st[0]
-        self.rate_rad_s = st[1]
-        self.position_rad = st[2]
-        self.voltage_v = st[6]
+        st[7] = hinge0
+        self.current_a = _read_only(st[0])
+        self.rate_rad_s = _read_only(st[1])
+        self.position_rad = _read_only(st[2])
+        self.voltage_v = _read_only(st[6])
+        self.felt_hinge_nm = _read_only(st[7])
 
     def step(self, cmd_rad: np.ndarray, hinge_nm: np.ndarray) -> None:
         """Advance every surface by dt with commands (rad) and hinge moments (N m, load +).
 
-        `position_rad`, `rate_rad_s`, `current_a` and `voltage_v` are views of the state that
-        this updates in place (read them after the step; copy to keep)."""
-        _bank_step(self._coef_arr, self._state, np.asarray(cmd_rad, dtype=np.float64),
-                   np.asarray(hinge_nm, dtype=np.float64))
+        The views (`position_rad`, `rate_rad_s`, `current_a`, `voltage_v`, `felt_hinge_nm`)
+        are updated in place (read them after the step; copy to keep)."""
+        _bank_step(self._ctrl, self._phi, self._gam, self._lock, self._state, self._work,
+                   np.asarray(cmd_rad, dtype=np.float64), np.asarray(hinge_nm, dtype=np.float64))
+
+
+# --- the compiled kernel ------------------------------------------------------------------------
+# x is a 4-vector [I, omega_m/N, delta, H_f]; one surface's maps phi (levels, 4, 4),
+# gam (levels, 4, 3), lock (levels, 2); level b spans 2**b ticks of dt / 2**_SPLIT_BITS.
+
+@njit(cache=True, nogil=True)
+def _turning(phi: np.ndarray, gam: np.ndarray, b: int, x: np.ndarray, u: float, h: float,
+             tc: float, out: np.ndarray) -> None:
+    for r in range(4):
+        acc = gam[b, r, 0] * u + gam[b, r, 1] * h + gam[b, r, 2] * tc
+        for c in range(4):
+            acc += phi[b, r, c] * x[c]
+        out[r] = acc
 
 
 @njit(cache=True, nogil=True)
-def _bank_step(coef: np.ndarray, st: np.ndarray, cmd: np.ndarray, hinge: np.ndarray) -> None:
-    if cmd.shape[0] != coef.shape[0] or hinge.shape[0] != coef.shape[0]:
+def _stuck(phi: np.ndarray, gam: np.ndarray, lock: np.ndarray, b: int, x: np.ndarray,
+           u: float, h: float, out: np.ndarray) -> None:
+    # The rotor is held (by friction or a stop): no back-EMF, the load motor still moves.
+    out[0] = lock[b, 0] * x[0] + lock[b, 1] * u
+    out[1] = 0.0
+    out[2] = x[2]
+    out[3] = phi[b, 3, 3] * x[3] + gam[b, 3, 1] * h
+
+
+@njit(cache=True, nogil=True)
+def _advance(phi: np.ndarray, gam: np.ndarray, lock: np.ndarray, mode: float, ticks: int,
+             x: np.ndarray, u: float, h: float, fc: float, tmp: np.ndarray) -> None:
+    """x advanced in place by `ticks` in one friction mode (0 stuck, +-1 turning that way)."""
+    for b in range(_SPLIT_BITS + 1):
+        if ticks & (1 << b):
+            if mode == 0.0:
+                _stuck(phi, gam, lock, b, x, u, h, tmp)
+            else:
+                _turning(phi, gam, b, x, u, h, fc * mode, tmp)
+            x[:] = tmp
+
+
+@njit(cache=True, nogil=True)
+def _holds(mode: float, x: np.ndarray, cm: float, n_gear: float, fc: float) -> bool:
+    """Whether the mode is still the right one at state x."""
+    if mode == 0.0:
+        return abs(cm * x[0] - x[3] / n_gear) <= fc
+    return mode * x[1] > 0.0
+
+
+@njit(cache=True, nogil=True)
+def _mode_at_rest(x: np.ndarray, cm: float, n_gear: float, fc: float) -> float:
+    net = cm * x[0] - x[3] / n_gear  # motor-side driving torque; viscous is 0 at rest
+    if abs(net) <= fc:
+        return 0.0
+    return 1.0 if net > 0.0 else -1.0
+
+
+@njit(cache=True, nogil=True)
+def _coulomb_step(phi: np.ndarray, gam: np.ndarray, lock: np.ndarray, x: np.ndarray,
+                  u: float, h: float, cm: float, n_gear: float, fc: float,
+                  trial: np.ndarray, tmp: np.ndarray) -> None:
+    """x advanced in place by one step dt with Coulomb friction, split where the mode changes.
+
+    Within a mode the system is linear with held inputs. If the mode no longer holds at the
+    end of what is left of the step, bisection finds the last tick where it still does; the
+    state there starts the next mode (speed set to exactly 0 when the shaft came to rest: it
+    is then within one tick's acceleration of 0, a kinetic energy of order 1e-20 J)."""
+    if x[1] == 0.0:
+        mode = _mode_at_rest(x, cm, n_gear, fc)
+    else:
+        mode = 1.0 if x[1] > 0.0 else -1.0
+    left = 1 << _SPLIT_BITS
+    # Each change is a rest or a breakaway, so two a step are already rare; the bound only
+    # guards the loop. Past it the shaft is held for the rest of the step, which cannot
+    # create energy.
+    for _ in range(8):
+        trial[:] = x
+        _advance(phi, gam, lock, mode, left, trial, u, h, fc, tmp)
+        if _holds(mode, trial, cm, n_gear, fc):
+            x[:] = trial
+            return
+        done = 0
+        for b in range(_SPLIT_BITS, -1, -1):
+            if done + (1 << b) < left:
+                trial[:] = x
+                _advance(phi, gam, lock, mode, 1 << b, trial, u, h, fc, tmp)
+                if _holds(mode, trial, cm, n_gear, fc):
+                    x[:] = trial
+                    done += 1 << b
+        left -= done
+        if mode != 0.0:
+            x[1] = 0.0
+            mode = _mode_at_rest(x, cm, n_gear, fc)
+        else:
+            # Breaking away: the driving torque has just exceeded F_c, in its own direction.
+            trial[:] = x
+            _advance(phi, gam, lock, 0.0, 1, trial, u, h, fc, tmp)
+            mode = 1.0 if cm * trial[0] - trial[3] / n_gear > 0.0 else -1.0
+    _advance(phi, gam, lock, 0.0, left, x, u, h, fc, tmp)
+    x[1] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def _bank_step(ctrl: np.ndarray, phi: np.ndarray, gam: np.ndarray, lock: np.ndarray,
+               st: np.ndarray, work: np.ndarray, cmd: np.ndarray, hinge: np.ndarray) -> None:
+    if cmd.shape[0] != ctrl.shape[0] or hinge.shape[0] != ctrl.shape[0]:
         raise ValueError("cmd_rad and hinge_nm must hold one value per surface")
-    for k in range(coef.shape[0]):
-        c = coef[k]
-        kp, ki, kd, f_a, f_b, vmax, trav = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
-        a00, a01, a10, a11, a20, a21 = c[7], c[8], c[9], c[10], c[11], c[12]
-        b0u, b0h, b1u, b1h, b2u, b2h = c[13], c[14], c[15], c[16], c[17], c[18]
-        lock_a, lock_b, dt = c[19], c[20], c[21]
+    full = _SPLIT_BITS
+    x_new, trial, tmp, x0 = work[0], work[1], work[2], work[3]
+    for k in range(ctrl.shape[0]):
+        c = ctrl[k]
+        kp, ki, kd, f_a, f_b = c[_C_KP], c[_C_KI], c[_C_KD], c[_C_FA], c[_C_FB]
+        vmax, trav, dt, fc = c[_C_VMAX], c[_C_TRAV], c[_C_DT], c[_C_FC]
         x = st[2, k]
         r = cmd[k]
         # Commands are clipped to the travel, as a servo amplifier's software limit does.
@@ -269,31 +456,36 @@ def _bank_step(coef: np.ndarray, st: np.ndarray, cmd: np.ndarray, hinge: np.ndar
         else:
             st[5, k] += e * dt
         h = hinge[k]
-        i = st[0, k]
-        w = st[1, k]
-        i_new = a00 * i + a01 * w + b0u * u + b0h * h
-        w_new = a10 * i + a11 * w + b1u * u + b1h * h
-        x_new = x + a20 * i + a21 * w + b2u * u + b2h * h
+        x0[0], x0[1], x0[2], x0[3] = st[0, k], st[1, k], x, st[7, k]
+        if fc > 0.0:
+            x_new[:] = x0
+            _coulomb_step(phi[k], gam[k], lock[k], x_new, u, h, c[_C_CM], c[_C_N], fc,
+                          trial, tmp)
+        else:
+            _turning(phi[k], gam[k], full, x0, u, h, 0.0, x_new)
         # Stops: clamp, kill the speed into the stop; if the surface was already resting on
         # the stop the rotor was locked all step, so the current had no back-EMF.
-        if x_new > trav:
+        if x_new[2] > trav:
             if x == trav:
-                i_new = lock_a * i + lock_b * u
-            x_new = trav
-            if w_new > 0.0:
-                w_new = 0.0
-        elif x_new < -trav:
+                _stuck(phi[k], gam[k], lock[k], full, x0, u, h, tmp)
+                x_new[0] = tmp[0]
+            x_new[2] = trav
+            if x_new[1] > 0.0:
+                x_new[1] = 0.0
+        elif x_new[2] < -trav:
             if x == -trav:
-                i_new = lock_a * i + lock_b * u
-            x_new = -trav
-            if w_new < 0.0:
-                w_new = 0.0
-        st[0, k] = i_new
-        st[1, k] = w_new
+                _stuck(phi[k], gam[k], lock[k], full, x0, u, h, tmp)
+                x_new[0] = tmp[0]
+            x_new[2] = -trav
+            if x_new[1] < 0.0:
+                x_new[1] = 0.0
+        st[0, k] = x_new[0]
+        st[1, k] = x_new[1]
         st[3, k] = x
-        st[2, k] = x_new
+        st[2, k] = x_new[2]
         st[4, k] = d
         st[6, k] = u
+        st[7, k] = x_new[3]
 
 
 # ---------------------------------------------------------------------------------------------
