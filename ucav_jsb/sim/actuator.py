@@ -168,15 +168,22 @@ _C_KP, _C_KI, _C_KD, _C_FA, _C_FB, _C_VMAX, _C_TRAV, _C_DT, _C_N, _C_CM, _C_FC =
 _N_CTRL = 11
 
 
-def _zoh(p: ActuatorParams, t_s: float) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """Exact ZOH map over t_s in surface coordinates [I, omega_m/N, theta_m/N, H_f] for held
-    [U, H, T_c], and the locked-rotor current map (omega = 0: L dI/dt = U - R_a I)."""
+def _augmented(p: ActuatorParams) -> np.ndarray:
+    """[[A, B], [0, 0]] of the plant, whose exponential over t is the ZOH map [[Phi, Gamma],
+    [0, I]] over t for held [U, H, T_c]."""
     a_c, b_c = _plant_matrices(p)
     aug = np.zeros((7, 7))
     aug[:4, :4] = a_c
     aug[:4, 4:] = b_c
-    phi = scipy.linalg.expm(aug * t_s)
-    ad, bd = phi[:4, :4], phi[:4, 4:]
+    return aug
+
+
+def _zoh_maps(
+    p: ActuatorParams, zoh: np.ndarray, t_s: float
+) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """The ZOH map `zoh` (augmented, over t_s) in surface coordinates [I, omega_m/N,
+    theta_m/N, H_f], and the locked-rotor current map (omega = 0: L dI/dt = U - R_a I)."""
+    ad, bd = zoh[:4, :4].copy(), zoh[:4, 4:].copy()
     if p.load_motor_lag_s == 0.0:
         ad[3, :] = 0.0
         bd[3, :] = (0.0, 1.0, 0.0)
@@ -212,9 +219,33 @@ def _surface_coefficients(
     phi = np.zeros((levels, 4, 4))
     gam = np.zeros((levels, 4, 3))
     lock = np.zeros((levels, 2))
-    for b in range(levels) if p.coulomb_friction_nm > 0.0 else (_SPLIT_BITS,):
-        phi[b], gam[b], lock[b, 0], lock[b, 1] = _zoh(p, dt_s * 2.0 ** (b - _SPLIT_BITS))
+    aug = _augmented(p)
+    top = _SPLIT_BITS
+    phi[top], gam[top], lock[top, 0], lock[top, 1] = _zoh_maps(
+        p, scipy.linalg.expm(aug * dt_s), dt_s)
+    if p.coulomb_friction_nm > 0.0:
+        for b in range(_SPLIT_BITS):
+            t_b = dt_s * 2.0 ** (b - _SPLIT_BITS)
+            phi[b], gam[b], lock[b, 0], lock[b, 1] = _zoh_maps(p, _short_expm(aug * t_b), t_b)
     return ctrl, phi, gam, lock
+
+
+def _short_expm(m: np.ndarray) -> np.ndarray:
+    """exp(m) by its Taylor series, for the split levels' short intervals: 24 scipy expm
+    calls cost ~0.2 s per surface, and squaring up from the shortest map would compound its
+    rounding 2^24-fold. Past ||m|| = 1 the series is not the right tool; the caller only
+    gives shorter ones (a 1 ms step is ~1 in this norm, the split levels at most half)."""
+    norm = float(np.max(np.sum(np.abs(m), axis=0)))
+    if norm > 1.0:
+        return scipy.linalg.expm(m)
+    out = np.eye(m.shape[0])
+    term = np.eye(m.shape[0])
+    for k in range(1, 30):
+        term = term @ m / k
+        out += term
+        if norm**k / math.factorial(k) < 1e-18:
+            break
+    return out
 
 
 def _as_vector(value: object, n: int, name: str) -> np.ndarray:
@@ -386,7 +417,7 @@ def _coulomb_step(phi: np.ndarray, gam: np.ndarray, lock: np.ndarray, x: np.ndar
     Within a mode the system is linear with held inputs. If the mode no longer holds at the
     end of what is left of the step, bisection finds the last tick where it still does; the
     state there starts the next mode (speed set to exactly 0 when the shaft came to rest: it
-    is then within one tick's acceleration of 0, a kinetic energy of order 1e-20 J)."""
+    is then within one tick's acceleration of 0, ~1e-6 rad/s, a kinetic energy ~1e-15 J)."""
     if x[1] == 0.0:
         mode = _mode_at_rest(x, cm, n_gear, fc)
     else:
