@@ -132,6 +132,11 @@ def test_motor_departures_build_the_servos_as_built() -> None:
         assert b.motor.ce_v_s_per_rad == pytest.approx(0.97 * d.motor.ce_v_s_per_rad)
         assert b.gear_ratio == d.gear_ratio
     assert as_built(design, Plant()) == design
+    rigged = as_built(design, Plant(motor={"coulomb_friction_nm": {"rudder": 0.05},
+                                           "viscous_friction_nm_s": 0.002},
+                                    load_motor_lag_s=0.01))
+    assert [b.coulomb_friction_nm for b in rigged] == [0.0, 0.0, 0.0, 0.0, 0.05]
+    assert all(b.viscous_friction_nm_s == 0.002 and b.load_motor_lag_s == 0.01 for b in rigged)
 
 
 def test_holding_current_follows_the_built_motor() -> None:

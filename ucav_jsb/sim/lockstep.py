@@ -87,19 +87,24 @@ def load_actuators_for(aircraft_dir: Path) -> list:
 
 def as_built(design: list[ActuatorParams], plant: Plant) -> list[ActuatorParams]:
     """The truth side's servos: the design parameters with the plant's motor departures (a
-    torque-constant error is a back-EMF error too: in SI they are one constant)."""
+    torque-constant error is a back-EMF error too: in SI they are one constant), shaft
+    friction and the load motor's lag. A neutral plant returns the design objects."""
     m = plant.motor
-    r_scale = surface_values(m.resistance_scale, 1.0)
-    k_scale = surface_values(m.torque_constant_scale, 1.0)
+    columns = zip(design, surface_values(m.resistance_scale, 1.0),
+                  surface_values(m.torque_constant_scale, 1.0),
+                  surface_values(m.coulomb_friction_nm, 0.0),
+                  surface_values(m.viscous_friction_nm_s, 0.0),
+                  surface_values(plant.load_motor_lag_s, 0.0))
     out = []
-    for p, rs, ks in zip(design, r_scale, k_scale):
-        if rs == 1.0 and ks == 1.0:
+    for p, rs, ks, fc, fv, lag in columns:
+        if (rs, ks, fc, fv, lag) == (1.0, 1.0, 0.0, 0.0, 0.0):
             out.append(p)
             continue
         motor = p.motor.model_copy(update={"ra_ohm": p.motor.ra_ohm * rs,
                                            "cm_nm_per_a": p.motor.cm_nm_per_a * ks,
                                            "ce_v_s_per_rad": p.motor.ce_v_s_per_rad * ks})
-        out.append(p.model_copy(update={"motor": motor}))
+        out.append(p.replaced(motor=motor, coulomb_friction_nm=fc, viscous_friction_nm_s=fv,
+                              load_motor_lag_s=lag))
     return out
 
 
