@@ -17,7 +17,8 @@ from click.testing import CliRunner, Result
 from sweep_helpers import BASE, NO_TRIM_INITIAL, sweep_dict, write_sweep
 
 from ucav_jsb.cli import main
-from ucav_jsb.viz.sweep_report import FIGURES, headline, worst_cases
+from ucav_jsb.results.sweep_summary import headline
+from ucav_jsb.viz.sweep_report import FIGURES, worst_cases
 from ucav_jsb.batch.store import load_records
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from click.testing import CliRunner, Result
 from sweep_helpers import (
@@ -35,7 +36,9 @@ from sweep_helpers import (
 
 from ucav_jsb.cli import main
 from ucav_jsb.batch.runner import run_sweep
-from ucav_jsb.batch.store import load_records
+from ucav_jsb.batch.store import load_records, load_sweep_result
+from ucav_jsb.results.files import _jsonable
+from ucav_jsb.viz.sweep_report import build_report
 from ucav_jsb.config.sweep import case_id, case_seed, load_sweep, sweep_from_dict
 
 CASE_FILE = re.compile(r"^\d{5}-[0-9a-f]{16}\.json$")
@@ -253,6 +256,34 @@ def test_results_do_not_depend_on_the_worker_count(pool_runs) -> None:
     assert any(r["outcome"] == "detected" for r in rows), rows
 
 
+def test_the_result_summary_is_summary_csv_and_summary_parquet(pool_runs) -> None:
+    for out, res in pool_runs.values():
+        frame = res.summary
+        assert list(frame.columns[:4]) == ["index", "case_id", "run", "seed"]
+        assert len(frame) == 4
+        pd.testing.assert_frame_equal(frame, pd.read_csv(out / "summary.csv"))
+        pd.testing.assert_frame_equal(frame, pd.read_parquet(out / "summary.parquet"))
+
+
+def test_the_result_headline_is_the_reports(pool_runs) -> None:
+    out, res = pool_runs[2]
+    build_report(out)
+    saved = json.loads((out / "report" / "headline.json").read_text())
+    assert saved == _jsonable(res.headline)
+    assert res.headline["cases"] == 4 and res.headline["events"] == 4
+
+
+def test_a_saved_sweep_loads_as_the_result_it_returned(pool_runs) -> None:
+    out, res = pool_runs[1]
+    loaded = load_sweep_result(out)
+    pd.testing.assert_frame_equal(loaded.summary, res.summary)
+    assert loaded.records == res.records
+    assert (loaded.total, loaded.ran, loaded.failed, loaded.out_dir) == (4, 4, 0, out)
+    assert loaded.grid_keys == res.grid_keys == list(DET_GRID)
+    with pytest.raises(FileNotFoundError):
+        load_sweep_result(out / "nothing-here")
+
+
 def test_case_files_are_written_whole(pool_runs) -> None:
     for out, _ in pool_runs.values():
         assert_case_files_whole(out, n=4)
@@ -366,8 +397,11 @@ def test_resume_with_nothing_left_runs_nothing(pool_runs, tmp_path: Path) -> Non
     out, _ = pool_runs[2]
     sw = load_sweep(Path(out).parent / "det.yaml")
     before = {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("*.json")}
-    res = run_sweep(sw, out, workers=2, resume=True)
+    calls: list[tuple[int, int]] = []
+    res = run_sweep(sw, out, workers=2, resume=True,
+                    progress=lambda done, total: calls.append((done, total)))
     assert (res.total, res.skipped, res.ran, res.failed) == (4, 4, 0, 0)
+    assert calls == [(4, 4)]
     assert {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("*.json")} == before
 
 

@@ -31,7 +31,8 @@ class OutputError(Exception):
 
 
 RUN_OUTPUTS = ("timeseries.csv", "summary.json", "*.png")
-SWEEP_OUTPUTS = ("cases", "cases_stale", "report", "summary.csv", "sweep.json")
+SWEEP_OUTPUTS = ("cases", "cases_stale", "report", "summary.csv", "summary.parquet",
+                 "sweep.json")
 
 
 def prepare_dir(out_dir: Path, overwrite: bool, ours: tuple[str, ...] = RUN_OUTPUTS) -> Path:
@@ -58,11 +59,15 @@ def prepare_dir(out_dir: Path, overwrite: bool, ours: tuple[str, ...] = RUN_OUTP
 
 
 def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
         os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, path)
     except BaseException:

@@ -13,44 +13,16 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ucav_jsb.results.files import atomic_write_text
+from ucav_jsb.batch.store import load_manifest, sweep_records, write_summary
+from ucav_jsb.results.files import _jsonable, atomic_write_text
+from ucav_jsb.results.sweep_summary import event_rows, headline
 from ucav_jsb.surfaces import SURFACES
-from ucav_jsb.batch.store import load_records, summary_rows, write_summary_csv
-
-OUTCOMES = ("detected", "wrong_grade", "missed", "unobservable")
 
 
 def _fig(w: float = 8, h: float = 4.5) -> tuple[Figure, Any]:
     fig = Figure(figsize=(w, h), constrained_layout=True)
     FigureCanvasAgg(fig)
     return fig, fig.add_subplot(1, 1, 1)
-
-
-def event_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    return [r for r in summary_rows(records, []) if r.get("surface")]
-
-
-def headline(records: list[dict[str, Any]]) -> dict[str, Any]:
-    ev = event_rows(records)
-    n_cases = len(records)
-    failed = [r for r in records if r.get("status") != "ok"]
-    det = [e for e in ev if e["outcome"] == "detected"]
-    times = np.array([e["detection_time_s"] for e in det if e["detection_time_s"] is not None])
-    flight_h = sum((r.get("summary") or {}).get("sim_time_s") or 0.0 for r in records) / 3600
-    n_fa = sum(len((r.get("summary") or {}).get("false_alarms") or []) for r in records)
-    counts = {o: sum(e["outcome"] == o for e in ev) for o in OUTCOMES}
-    return {
-        "cases": n_cases, "failed_cases": len(failed), "events": len(ev),
-        "outcomes": counts,
-        "detected_pct": 100.0 * len(det) / len(ev) if ev else float("nan"),
-        "detected_observable_pct": (100.0 * len(det) / (len(ev) - counts["unobservable"])
-                                    if len(ev) - counts["unobservable"] > 0 else float("nan")),
-        "median_detection_s": float(np.median(times)) if len(times) else float("nan"),
-        "p95_detection_s": float(np.percentile(times, 95)) if len(times) else float("nan"),
-        "max_detection_s": float(times.max()) if len(times) else float("nan"),
-        "false_alarms": n_fa, "flight_hours": flight_h,
-        "false_alarms_per_hour": n_fa / flight_h if flight_h > 0 else float("nan"),
-    }
 
 
 def fig_detection_time(ev: list[dict[str, Any]]) -> Figure:
@@ -185,36 +157,25 @@ def worst_cases(records: list[dict[str, Any]], n: int = 15) -> list[dict[str, An
 
 
 def build_report(out_dir: Path) -> Path:
-    """Rebuild DIR/summary.csv and DIR/report/ (figures + index.html) from DIR/cases."""
+    """Rebuild DIR/summary.csv, DIR/summary.parquet and DIR/report/ (figures + index.html)
+    from DIR/cases."""
     out_dir = Path(out_dir)
-    records = load_records(out_dir)
+    manifest = load_manifest(out_dir)
+    records = sweep_records(out_dir, manifest)
     if not records:
         raise FileNotFoundError(f"no case results in {out_dir / 'cases'}")
-    manifest = {}
-    mp = out_dir / "sweep.json"
-    if mp.exists():
-        manifest = json.loads(mp.read_text())
-    grid_keys = manifest.get("grid_keys", [])
-    write_summary_csv(grid_keys, records, out_dir / "summary.csv")
+    write_summary(out_dir, records, manifest.get("grid_keys", []))
     rep = out_dir / "report"
     rep.mkdir(exist_ok=True)
     ev = event_rows(records)
     for name, (_, make) in FIGURES.items():
         make(records, ev).savefig(rep / name, dpi=100)
     h = headline(records)
-    atomic_write_text(rep / "headline.json", json.dumps(_clean(h), indent=2) + "\n")
+    atomic_write_text(rep / "headline.json", json.dumps(_jsonable(h), indent=2) + "\n")
     atomic_write_text(rep / "index.html", _html(manifest.get("name", out_dir.name), h,
                                                 worst_cases(records), len(manifest.get(
                                                     "cases", records))))
     return rep / "index.html"
-
-
-def _clean(x):
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
 
 
 def _fmt(x: Any, unit: str = "", digits: int = 3) -> str:
