@@ -1,13 +1,23 @@
 """The Dask executor against a REAL local cluster (two worker processes on loopback): the
-same records as the local pool, and a case that raises is recorded failed, not lost."""
+same records as the local pool; a case that raises is recorded failed, not lost; and a case
+that kills its process fails only itself, not the other cases of its chunk."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
-from sweep_helpers import RAISE_MESSAGE, RAISE_RATE, TESTS_DIR, comparable, csv_without, sweep_dict
+from sweep_helpers import (
+    CRASH_RATE,
+    RAISE_MESSAGE,
+    RAISE_RATE,
+    TESTS_DIR,
+    comparable,
+    csv_without,
+    sweep_dict,
+)
 
+from ucav_jsb.batch import cluster as dask_executor
 from ucav_jsb.batch.runner import run_sweep
 from ucav_jsb.batch.store import load_records
 from ucav_jsb.config.sweep import sweep_from_dict
@@ -65,3 +75,33 @@ def test_a_case_that_raises_on_dask_is_recorded_failed(cluster, tmp_path: Path) 
     assert recs[0.5]["status"] == recs[0.6]["status"] == "ok"
     # the record file of the failed case exists like any other
     assert len(list((out / "cases").glob("*.json"))) == 3
+
+
+def test_chunks_cover_the_cases_and_end_in_single_cases() -> None:
+    for n, slots in [(40, 2), (7, 2), (3, 4), (1, 1), (1000, 16)]:
+        sizes = dask_executor.chunk_sizes(n, slots)
+        assert sum(sizes) == n and min(sizes) >= 1
+        assert max(sizes) <= dask_executor.MAX_CHUNK
+        assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+    assert len(dask_executor.chunk_sizes(40, 2)) < 20  # several cases to a task
+
+
+def test_a_crash_inside_a_chunk_fails_only_that_case(cluster, tmp_path: Path,
+                                                     monkeypatch) -> None:
+    rates = [0.5, CRASH_RATE, RAISE_RATE, 0.6]
+    # all four cases in one task, the crash in the middle of it
+    monkeypatch.setattr(dask_executor, "chunk_sizes", lambda n, slots: [n])
+    sw = sweep_from_dict(sweep_dict({"damage[0].failure_rate": rates}, seed=9,
+                                    duration_s=2.0), tmp_path)
+    out = tmp_path / "out"
+    res = run_sweep(sw, out, scheduler=cluster.scheduler_address,
+                    runner="sweep_helpers:crashing_runner")
+    assert (res.total, res.ran, res.failed) == (4, 4, 2)
+    recs = {r["values"]["damage[0].failure_rate"]: r for r in load_records(out)}
+    assert sorted(recs) == sorted(rates)
+    crash = recs[CRASH_RATE]
+    assert crash["status"] == "failed" and crash["summary"] is None
+    assert "worker process died" in crash["error"] and "signal 9" in crash["error"], crash
+    assert recs[RAISE_RATE]["error"] == f"RuntimeError: {RAISE_MESSAGE}"
+    for rate in (0.5, 0.6):  # before and after the crash, in the same task
+        assert recs[rate]["status"] == "ok", recs[rate]

@@ -29,7 +29,9 @@ class _Worker:
     def __init__(self, runner: str):
         self.runner = runner
         env = dict(os.environ)
-        env.setdefault("PYTHONHASHSEED", "0")
+        # fixed, not inherited: a Dask worker runs with a random one, and a case must not
+        # depend on which executor ran it
+        env["PYTHONHASHSEED"] = "0"
         # One BLAS/OpenMP thread per worker: an idle OpenBLAS helper thread busy-waits after
         # each case's setup and steals the other worker's core (Dask sets the same).
         for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
