@@ -5,7 +5,7 @@ Each rate is wall-clock time of `run_sweep` -- everything per case: the pool's w
 sending the case, flying it, writing its record, summary.csv -- except, for Dask, the cluster's
 start-up (the cluster is up before the clock starts; its workers are cold, like the pool's).
 
-    python scripts/bench_sweep.py [--cases 40] [--duration 9] [--repeat 1]
+    python scripts/bench_sweep.py [--cases 40] [--duration 9] [--repeat 3]
 
 The last line is exactly ``scaling_2_workers=<x> dask_vs_pool=<y>`` with
 x = rate(2 workers) / rate(1 worker) and y = rate(dask) / rate(2-worker pool).
@@ -74,6 +74,12 @@ def timed(sweep: Any, out: Path, **kw) -> tuple[float, list[dict]]:
     return dt, load_records(out)
 
 
+def keep(best: dict[str, tuple[float, list[dict]]], label: str,
+         run: tuple[float, list[dict]]) -> None:
+    if label not in best or run[0] < best[label][0]:
+        best[label] = run
+
+
 def describe(label: str, n: int, dt: float, recs: list[dict], slots: int) -> float:
     rate = 60.0 * n / dt
     walls = [r["wall_time_s"] for r in recs]
@@ -89,8 +95,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", type=int, default=40)
     ap.add_argument("--duration", type=float, default=9.0, help="flight length [s]")
-    ap.add_argument("--repeat", type=int, default=1,
-                    help="repeat each measurement, keep the fastest")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="repeat each measurement (interleaved), keep the fastest")
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--one-blas-thread", action="store_true",
                     help="start the pool's workers with OPENBLAS/OMP/MKL_NUM_THREADS=1 (what "
@@ -113,24 +119,23 @@ def main() -> None:
         warm = sweep_from_dict({"base": sweep.cases()[0].scenario, "grid": {}}, Path.cwd())
         run_sweep(warm, tmp / "warm", workers=1)
 
+        # Each repeat measures all three in turn and the fastest of each is kept: on a shared
+        # machine the load changes from one minute to the next, and measuring all the pool
+        # runs first and all the Dask runs after would put that drift into the ratio.
         best: dict[str, tuple[float, list[dict]]] = {}
         for _ in range(args.repeat):
             for label, kw in (("1 worker", {"workers": 1}), ("2 workers", {"workers": 2})):
-                r = timed(sweep, tmp / label.replace(" ", "_"), **kw)
-                if label not in best or r[0] < best[label][0]:
-                    best[label] = r
-        if not args.no_dask:
-            from distributed import LocalCluster
+                keep(best, label, timed(sweep, tmp / label.replace(" ", "_"), **kw))
+            if not args.no_dask:
+                from distributed import LocalCluster
 
-            for _ in range(args.repeat):
                 # a fresh cluster each time: its workers start cold, as the pool's do
                 with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None,
                                   silence_logs=40) as cluster:
                     cluster.wait_for_workers(2)
-                    r = timed(sweep, tmp / "dask", scheduler=cluster.scheduler_address)
-                if "dask" not in best or r[0] < best["dask"][0]:
-                    best["dask"] = r
+                    keep(best, "dask", timed(sweep, tmp / "dask",
+                                             scheduler=cluster.scheduler_address))
 
         n = len(sweep.cases())
         r1 = describe("1 worker", n, *best["1 worker"], slots=1)
