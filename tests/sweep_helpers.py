@@ -95,12 +95,3 @@ def crashing_runner(case: dict[str, Any]) -> dict[str, Any]:
     if rate == RAISE_RATE:
         raise RuntimeError(RAISE_MESSAGE)
     return run_case(case)
-
-
-def raising_runner(case: dict[str, Any]) -> dict[str, Any]:
-    """run_case, except that the case marked RAISE_RATE raises (no process is killed)."""
-    from ucav_jsb.batch.runner import run_case
-
-    if _rate(case) == RAISE_RATE:
-        raise RuntimeError(RAISE_MESSAGE)
-    return run_case(case)

@@ -15,6 +15,7 @@ import yaml
 from ucav_jsb.sim import profiles
 from ucav_jsb.config.dotted import get_dotted, parse_dotted, set_dotted
 from ucav_jsb.config.problems import FILE_PATH, Problem, ScenarioError
+from ucav_jsb.detector import DetectorConfig
 from ucav_jsb.config.scenario import (
     Scenario,
     load_scenario,
@@ -27,6 +28,11 @@ from ucav_jsb.config.scenario import (
 DATA = Path(__file__).parent / "data" / "scenarios"
 
 
+def value(profile, t: float) -> float:
+    """A profile at one time (profiles are vectorised: the lockstep evaluates whole runs)."""
+    return float(profile.values(np.array([t]))[0])
+
+
 # --------------------------------------------------------------------------------------------
 # Profiles against analytic values
 # --------------------------------------------------------------------------------------------
@@ -34,45 +40,45 @@ DATA = Path(__file__).parent / "data" / "scenarios"
 
 def test_constant() -> None:
     p = profiles.Constant(2.5)
-    assert p.value(0.0) == p.value(1e6) == 2.5
+    assert value(p, 0.0) == value(p, 1e6) == 2.5
     assert p.bounds() == (2.5, 2.5)
 
 
 def test_step_switches_at_at_s_inclusive() -> None:
     p = profiles.Step(5.0, at_s=2.0, initial=1.0)
-    assert p.value(1.999) == 1.0
-    assert p.value(2.0) == 5.0  # edges belong to the later segment
-    assert p.value(10.0) == 5.0
+    assert value(p, 1.999) == 1.0
+    assert value(p, 2.0) == 5.0  # edges belong to the later segment
+    assert value(p, 10.0) == 5.0
     assert p.bounds() == (1.0, 5.0)
-    assert profiles.Step(3.0, at_s=1.0).value(0.0) == 0.0  # initial defaults to 0
+    assert value(profiles.Step(3.0, at_s=1.0), 0.0) == 0.0  # initial defaults to 0
 
 
 def test_square_half_periods_and_offset() -> None:
     p = profiles.Square(amplitude=3.0, period_s=10.0, offset=1.0, start_s=2.0)
-    assert p.value(0.0) == 1.0  # offset before start
-    assert p.value(2.0) == 4.0  # +A at the start
-    assert p.value(6.9) == 4.0
-    assert p.value(7.0) == -2.0  # -A from the half period
-    assert p.value(11.9) == -2.0
-    assert p.value(12.0) == 4.0  # next period
-    assert p.value(2.0 + 10.0 * 37 + 2.5) == 4.0  # many periods later, no drift
+    assert value(p, 0.0) == 1.0  # offset before start
+    assert value(p, 2.0) == 4.0  # +A at the start
+    assert value(p, 6.9) == 4.0
+    assert value(p, 7.0) == -2.0  # -A from the half period
+    assert value(p, 11.9) == -2.0
+    assert value(p, 12.0) == 4.0  # next period
+    assert value(p, 2.0 + 10.0 * 37 + 2.5) == 4.0  # many periods later, no drift
     assert p.bounds() == (-2.0, 4.0)
 
 
 def test_sine_matches_formula() -> None:
     a, period, off, start = 10.0, 4.0, 1.0, 2.0
     p = profiles.Sine(a, period, off, start)
-    assert p.value(1.0) == off
-    assert p.value(start) == pytest.approx(off)  # continuous at the start
-    assert p.value(start + period / 4) == pytest.approx(off + a)
-    assert p.value(start + 3 * period / 4) == pytest.approx(off - a)
+    assert value(p, 1.0) == off
+    assert value(p, start) == pytest.approx(off)  # continuous at the start
+    assert value(p, start + period / 4) == pytest.approx(off + a)
+    assert value(p, start + 3 * period / 4) == pytest.approx(off - a)
     for t in (2.3, 5.7, 13.1):
-        assert p.value(t) == pytest.approx(off + a * math.sin(2 * math.pi * (t - start) / period))
+        assert value(p, t) == pytest.approx(off + a * math.sin(2 * math.pi * (t - start) / period))
 
 
 def test_doublet() -> None:
     p = profiles.Doublet(amplitude=2.0, at_s=1.0, width_s=0.5, offset=0.5)
-    assert [p.value(t) for t in (0.9, 1.0, 1.49, 1.5, 1.99, 2.0, 5.0)] == [
+    assert [value(p, t) for t in (0.9, 1.0, 1.49, 1.5, 1.99, 2.0, 5.0)] == [
         0.5,
         2.5,
         2.5,
@@ -96,7 +102,7 @@ ALL_PROFILES = [
 @pytest.mark.parametrize("p", ALL_PROFILES, ids=lambda p: type(p).__name__)
 def test_values_is_the_vectorised_value(p: profiles.Profile) -> None:
     t = np.linspace(0.0, 12.0, 1201)
-    np.testing.assert_allclose(p.values(t), [p.value(float(x)) for x in t], atol=1e-12)
+    np.testing.assert_allclose(p.values(t), [value(p, float(x)) for x in t], atol=1e-12)
     lo, hi = p.bounds()
     assert lo - 1e-12 <= p.values(t).min() and p.values(t).max() <= hi + 1e-12
 
@@ -165,7 +171,8 @@ def test_minimal_file_takes_defaults(tmp_path: Path, aircraft_dir: Path) -> None
     text = (DATA / "minimal.yaml").read_text().replace("aircraft: ucav", "aircraft: ucav_test")
     s = load_scenario(write(tmp_path, text, "minimal.yaml"))
     assert s.name == "minimal"  # the file's stem
-    assert s.dt_s == 0.001 and s.turbulence == "none" and s.damage == () and s.detector == {}
+    assert s.dt_s == 0.001 and s.turbulence == "none" and s.damage == ()
+    assert s.detector == DetectorConfig()
     assert s.seed == 0
     assert s.output.rate_hz is None and s.output_rate_hz == 200.0
     assert s.initial.heading_deg == 0.0
@@ -327,6 +334,42 @@ def test_sensor_block_checked_by_the_sensor_config(
     assert paths(problems_of(tmp_path, base)) == ["sensors.seed"]
     base["sensors"] = {"seed": 1, "anything": {"goes": True}}
     assert problems_of(tmp_path, base) != []
+
+
+def test_bad_keys_inside_sensors_and_detector_name_their_full_path(
+    tmp_path: Path, base: dict[str, Any]
+) -> None:
+    base["sensors"] = {"seed": 1, "current": {"adc_bits": 40, "noise_v_rms": "1e-3"},
+                       "air_data": {"alpha_nois_deg": 0.1}, "sample_period_s": -1.0}
+    base["detector"] = {"metod": "paper", "window_s": 20.0, "filter_order": 3,
+                        "model_error": {"hinge_scale": 0.1}}
+    problems = {p.path: p.message for p in problems_of(tmp_path, base)}
+    assert problems == {
+        "sensors.current.adc_bits": "must be between 1 and 31 (got 40)",
+        "sensors.current.noise_v_rms":
+            "must be a number (got '1e-3'; in YAML write exponents with a dot, e.g. 1.0e-3)",
+        "sensors.air_data.alpha_nois_deg": "unknown key; did you mean 'alpha_noise_deg'?",
+        "sensors.sample_period_s": "must be > 0 s (got -1)",
+        "detector.metod": "unknown key; did you mean 'method'?",
+        "detector.window_s": "must be between 0.01 and 10 s (got 20)",
+        "detector.filter_order": "must be one of: 2, 4 (got 3)",
+        "detector.model_error.hinge_scale": "must be between 0.2 and 5 (got 0.1)",
+    }
+
+
+def test_sensors_and_detector_blocks_are_typed_with_defaults(
+    tmp_path: Path, base: dict[str, Any]
+) -> None:
+    from ucav_jsb.config.sensors import SensorConfig
+
+    base["sensors"] = {"seed": 7, "current": {"noise_v_rms": 0.002}}
+    base["detector"] = {"window_s": 0.3}
+    s = load_scenario(write(tmp_path, base))
+    assert s.seed == 7 and s.sensors.current.noise_v_rms == 0.002
+    assert s.sensors.position == SensorConfig().position
+    assert s.detector.window_s == 0.3 and s.detector == DetectorConfig(window_s=0.3)
+    again = scenario_from_dict(s.to_dict(), s.base_dir)
+    assert again.sensors == s.sensors and again.detector == s.detector
 
 
 def test_duplicate_damage_events_are_ambiguous(tmp_path: Path, base: dict[str, Any]) -> None:

@@ -35,8 +35,8 @@ from sweep_helpers import (
 )
 
 from ucav_jsb.cli import main
-from ucav_jsb.batch.runner import run_sweep
-from ucav_jsb.batch.store import load_records, load_sweep_result
+from ucav_jsb.batch.runner import load_sweep_result, run_sweep
+from ucav_jsb.batch.store import load_records
 from ucav_jsb.results.files import _jsonable
 from ucav_jsb.viz.sweep_report import build_report
 from ucav_jsb.config.sweep import case_id, case_seed, load_sweep, sweep_from_dict

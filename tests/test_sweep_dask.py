@@ -30,7 +30,7 @@ GRID = {"damage[0].surface": ["elevator_left", "aileron_left"],
 
 @pytest.fixture(scope="module")
 def cluster():
-    # The dask workers unpickle the test runner by reference (sweep_helpers.raising_runner),
+    # The dask workers unpickle the test runner by reference (sweep_helpers.crashing_runner),
     # so the tests folder must be on their path: they inherit this environment at start-up.
     with pytest.MonkeyPatch.context() as mp:
         import os
@@ -59,24 +59,6 @@ def test_dask_gives_the_same_records_as_the_local_pool(cluster, tmp_path: Path) 
     assert len((info() if callable(info) else info)["workers"]) == 2
 
 
-def test_a_case_that_raises_on_dask_is_recorded_failed(cluster, tmp_path: Path) -> None:
-    rates = [0.5, RAISE_RATE, 0.6]
-    sw = sweep_from_dict(sweep_dict({"damage[0].failure_rate": rates}, seed=5,
-                                    duration_s=2.0), tmp_path)
-    out = tmp_path / "out"
-    res = run_sweep(sw, out, scheduler=cluster.scheduler_address,
-                    runner="sweep_helpers:raising_runner")
-    assert (res.total, res.ran, res.failed) == (3, 3, 1)
-    recs = {r["values"]["damage[0].failure_rate"]: r for r in load_records(out)}
-    assert sorted(recs) == sorted(rates)
-    bad = recs[RAISE_RATE]
-    assert bad["status"] == "failed" and bad["summary"] is None
-    assert bad["error"] == f"RuntimeError: {RAISE_MESSAGE}"
-    assert recs[0.5]["status"] == recs[0.6]["status"] == "ok"
-    # the record file of the failed case exists like any other
-    assert len(list((out / "cases").glob("*.json"))) == 3
-
-
 def test_chunks_cover_the_cases_and_end_in_single_cases() -> None:
     for n, slots in [(40, 2), (7, 2), (3, 4), (1, 1), (1000, 16)]:
         sizes = dask_executor.chunk_sizes(n, slots)
@@ -86,12 +68,14 @@ def test_chunks_cover_the_cases_and_end_in_single_cases() -> None:
     assert len(dask_executor.chunk_sizes(40, 2)) < 20  # several cases to a task
 
 
-def test_a_crash_inside_a_chunk_fails_only_that_case(cluster, tmp_path: Path,
-                                                     monkeypatch) -> None:
+@pytest.mark.parametrize("chunking", ["default", "one chunk"])
+def test_a_case_that_raises_or_crashes_on_dask_fails_only_itself(cluster, tmp_path: Path,
+                                                                 monkeypatch,
+                                                                 chunking: str) -> None:
     rates = [0.5, CRASH_RATE, RAISE_RATE, 0.6]
-    # all four cases in one task, the crash in the middle of it
-    monkeypatch.setattr(dask_executor, "chunk_sizes", lambda n, slots: [n])
-    sw = sweep_from_dict(sweep_dict({"damage[0].failure_rate": rates}, seed=9,
+    if chunking == "one chunk":  # all four cases in one task, the crash in the middle of it
+        monkeypatch.setattr(dask_executor, "chunk_sizes", lambda n, slots: [n])
+    sw = sweep_from_dict(sweep_dict({"damage[0].failure_rate": rates}, seed=5,
                                     duration_s=2.0), tmp_path)
     out = tmp_path / "out"
     res = run_sweep(sw, out, scheduler=cluster.scheduler_address,
@@ -102,6 +86,10 @@ def test_a_crash_inside_a_chunk_fails_only_that_case(cluster, tmp_path: Path,
     crash = recs[CRASH_RATE]
     assert crash["status"] == "failed" and crash["summary"] is None
     assert "worker process died" in crash["error"] and "signal 9" in crash["error"], crash
-    assert recs[RAISE_RATE]["error"] == f"RuntimeError: {RAISE_MESSAGE}"
-    for rate in (0.5, 0.6):  # before and after the crash, in the same task
+    bad = recs[RAISE_RATE]
+    assert bad["status"] == "failed" and bad["summary"] is None
+    assert bad["error"] == f"RuntimeError: {RAISE_MESSAGE}"
+    for rate in (0.5, 0.6):  # before and after the crash, in the same task or not
         assert recs[rate]["status"] == "ok", recs[rate]
+    # the record files of the failed cases exist like any other
+    assert len(list((out / "cases").glob("*.json"))) == 4

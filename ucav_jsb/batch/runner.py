@@ -1,5 +1,6 @@
 """Running a sweep: every case not already in the store, on the local pool or a Dask cluster,
-each record written as it finishes; and the per-case runner the workers call."""
+each record written as it finishes; its result (`SweepResult`, also rebuilt from a saved
+folder by `load_sweep_result`); and the per-case runner the workers call."""
 
 from __future__ import annotations
 
@@ -7,17 +8,22 @@ import json
 import os
 import threading
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ucav_jsb.config.scenario import scenario_from_dict
 from ucav_jsb.config.sweep import Case, Sweep
 from ucav_jsb.progress import ProgressArg, resolve
 from ucav_jsb.results.files import _jsonable, atomic_write_text
+from ucav_jsb.results.sweep_summary import headline, summary_frame
 
 from .cluster import _run_dask
 from .pool import DEFAULT_RUNNER, _run_local
-from .store import MANIFEST, SweepResult, case_path, sweep_records, write_summary
+from .store import MANIFEST, case_path, load_manifest, sweep_records, write_summary
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def run_case(case: dict[str, Any]) -> dict[str, Any]:
@@ -31,7 +37,7 @@ def run_case(case: dict[str, Any]) -> dict[str, Any]:
 
         sc = scenario_from_dict(case["scenario"], base_dir=Path(case["base_dir"]))
         res = simulate(sc)
-        summary = res.summary()
+        summary = dict(res.summary)
         summary.pop("wall_time_s", None)
         summary.pop("realtime_factor", None)
         rec.update(status="ok" if res.completed else "failed", error=res.error,
@@ -40,6 +46,48 @@ def run_case(case: dict[str, Any]) -> dict[str, Any]:
         rec.update(status="failed", error=f"{type(exc).__name__}: {exc}", summary=None)
     rec["wall_time_s"] = time.perf_counter() - t0
     return rec
+
+
+@dataclass
+class SweepResult:
+    """What a sweep gave: counts, every case's record (in case order) and the folder.
+
+    `total` is the cases the sweep has, `skipped` those already finished when it started
+    (resume), `ran` those run now, `failed` the records whose status is not ok."""
+
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+    records: list[dict[str, Any]] = field(default_factory=list)
+    out_dir: Path | None = None
+    grid_keys: list[str] = field(default_factory=list)
+
+    @property
+    def summary(self) -> "pd.DataFrame":
+        """The summary table: the rows and columns of summary.csv, as pandas reads it."""
+        return summary_frame(self.records, self.grid_keys)
+
+    @property
+    def headline(self) -> dict[str, Any]:
+        """The report's headline numbers (report/headline.json, NaN where it has null)."""
+        return headline(self.records)
+
+
+def load_sweep_result(out_dir: Path) -> SweepResult:
+    """A finished (or interrupted) sweep's result from its folder: the manifest and the
+    records in cases/. Every record counts as run (`skipped` is 0); `total - ran` cases
+    have no record yet."""
+    out_dir = Path(out_dir)
+    manifest = load_manifest(out_dir)
+    records = sweep_records(out_dir, manifest)
+    if not manifest and not records:
+        raise FileNotFoundError(f"no sweep in {out_dir}: neither {MANIFEST} nor case results "
+                                "in cases/")
+    total = len(manifest["cases"]) if "cases" in manifest else len(records)
+    return SweepResult(total=total, skipped=0, ran=len(records),
+                       failed=sum(r.get("status") != "ok" for r in records), records=records,
+                       out_dir=out_dir, grid_keys=list(manifest.get("grid_keys", [])))
 
 
 def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,

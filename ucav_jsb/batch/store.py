@@ -6,18 +6,12 @@ from __future__ import annotations
 
 import io
 import json
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ucav_jsb.config.sweep import Case
-from ucav_jsb.results.files import atomic_write_bytes, atomic_write_text
-from ucav_jsb.results.sweep_summary import (
-    headline,
-    read_summary_csv,
-    summary_csv_text,
-    summary_frame,
-)
+from ucav_jsb.results.files import atomic_write, atomic_write_text
+from ucav_jsb.results.sweep_summary import read_summary_csv, summary_csv_text
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -58,9 +52,8 @@ def write_summary(out_dir: Path, records: list[dict[str, Any]], grid_keys: list[
     text = summary_csv_text(records, grid_keys)
     atomic_write_text(out_dir / SUMMARY_CSV, text)
     frame = read_summary_csv(io.StringIO(text))
-    buf = io.BytesIO()
-    frame.to_parquet(buf, engine="pyarrow", index=False)
-    atomic_write_bytes(out_dir / SUMMARY_PARQUET, buf.getvalue())
+    atomic_write(out_dir / SUMMARY_PARQUET,
+                 lambda tmp: frame.to_parquet(tmp, engine="pyarrow", index=False))
     return frame
 
 
@@ -74,45 +67,3 @@ def sweep_records(out_dir: Path, manifest: dict[str, Any] | None = None
         return records
     planned = {(c["index"], c["case_id"]) for c in manifest["cases"]}
     return [r for r in records if (r["index"], r["case_id"]) in planned]
-
-
-@dataclass
-class SweepResult:
-    """What a sweep gave: counts, every case's record (in case order) and the folder.
-
-    `total` is the cases the sweep has, `skipped` those already finished when it started
-    (resume), `ran` those run now, `failed` the records whose status is not ok."""
-
-    total: int
-    skipped: int
-    ran: int
-    failed: int
-    records: list[dict[str, Any]] = field(default_factory=list)
-    out_dir: Path | None = None
-    grid_keys: list[str] = field(default_factory=list)
-
-    @property
-    def summary(self) -> "pd.DataFrame":
-        """The summary table: the rows and columns of summary.csv, as pandas reads it."""
-        return summary_frame(self.records, self.grid_keys)
-
-    @property
-    def headline(self) -> dict[str, Any]:
-        """The report's headline numbers (report/headline.json, NaN where it has null)."""
-        return headline(self.records)
-
-
-def load_sweep_result(out_dir: Path) -> SweepResult:
-    """A finished (or interrupted) sweep's result from its folder: the manifest and the
-    records in cases/. Every record counts as run (`skipped` is 0); `total - ran` cases
-    have no record yet."""
-    out_dir = Path(out_dir)
-    manifest = load_manifest(out_dir)
-    records = sweep_records(out_dir, manifest)
-    if not manifest and not records:
-        raise FileNotFoundError(f"no sweep in {out_dir}: neither {MANIFEST} nor case results "
-                                "in cases/")
-    total = len(manifest["cases"]) if "cases" in manifest else len(records)
-    return SweepResult(total=total, skipped=0, ran=len(records),
-                       failed=sum(r.get("status") != "ok" for r in records), records=records,
-                       out_dir=out_dir, grid_keys=list(manifest.get("grid_keys", [])))

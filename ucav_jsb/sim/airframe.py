@@ -15,11 +15,11 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-import numpy as np
 
 from ucav_jsb.surfaces import SURFACES
-from ucav_jsb.units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT, PSF_TO_PA,
-                    RAD_TO_DEG, RANKINE_TO_K, SLUGFT3_TO_KGM3)
+from ucav_jsb.units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT,
+                            NM_TO_FTLBF, PSF_TO_PA, RAD_TO_DEG, RANKINE_TO_K,
+                            SLUGFT3_TO_KGM3)
 
 # JSBSim prints a banner from C++ unless told otherwise; the library never prints.
 os.environ.setdefault("JSBSIM_DEBUG", "0")
@@ -88,6 +88,12 @@ SETUP_PROPS = {
     "turbulence_type": "atmosphere/turb-type",
     "turbulence_severity": "atmosphere/turbulence/milspec/severity",
     "turbulence_wind_fps": "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps",
+    # the non-standard day: temperature bias in Rankine (JSBSim's FGStandardAtmosphere),
+    # steady wind in the local NED frame, ft/s
+    "delta_t_r": "atmosphere/delta-T",
+    "wind_north_fps": "atmosphere/wind-north-fps",
+    "wind_east_fps": "atmosphere/wind-east-fps",
+    "wind_down_fps": "atmosphere/wind-down-fps",
 }
 AP_OUTPUTS = ("ap/pitch-demand-rad", "ap/roll-demand-rad", "ap/yaw-demand-rad",
               "ap/throttle-pi", "ap/pitch-pi", "ap/roll-pi")
@@ -97,8 +103,11 @@ SURFACE_PROPS = {
     "pos_rad": "fcs/{s}-pos-rad",  # what the aerodynamics uses
     "actuator_pos_rad": "actuators/{s}-pos-rad",  # written by Python
     "effectiveness": "damage/{s}-effectiveness",
-    "hinge_ftlbf": "aero/hinge/{s}-ftlbf",
+    "hinge_ftlbf": "aero/hinge/{s}-ftlbf",  # what the servo carries
     "ch": "aero/hinge/{s}-ch",
+    # the plant's departure from the design hinge data (1 and 0: none)
+    "hinge_scale": "plant/{s}-hinge-scale",
+    "hinge_offset_ftlbf": "plant/{s}-hinge-offset-ftlbf",
 }
 FLIGHT_STATE = ("altitude_m", "airspeed_mps", "alpha_rad", "beta_rad", "phi_rad", "theta_rad",
                 "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s")
@@ -241,6 +250,9 @@ class Airframe:
                            + [(n, FTLBF_TO_NM) for n in self._surf["hinge_ftlbf"]])
         self.trim_result: TrimResult | None = None
         self._flown = False
+        # the plant's departures, re-applied after a reset (which restores declared values)
+        self._hinge_departure: tuple[list[float], list[float]] | None = None
+        self._atmosphere: tuple[float, tuple[float, float, float]] | None = None
 
     # ---- setup --------------------------------------------------------------------------
     def trim(self, altitude_m: float, airspeed_mps: float, heading_deg: float = 0.0
@@ -266,6 +278,10 @@ class Airframe:
         elif not fdm.run_ic():
             raise TrimError("JSBSim run_ic failed")
         self._flown = True
+        if self._atmosphere is not None:
+            self.set_atmosphere(*self._atmosphere)
+        if self._hinge_departure is not None:
+            self.set_hinge_departure(*self._hinge_departure)
         fdm[sp["engines_running"]] = -1
         fdm.run()
         try:
@@ -290,6 +306,7 @@ class Airframe:
         self.set_setpoints(pitch_rad=self.get("theta_rad"), roll_rad=0.0,
                            heading_rad=self.get("psi_rad"), airspeed_mps=airspeed_mps)
         self.set("ap_engage", 1.0)
+        self._apply_wind()
         return self.trim_result
 
     def set_turbulence(self, level: str, seed: int | None = None) -> None:
@@ -307,6 +324,33 @@ class Airframe:
         self.fdm[SETUP_PROPS["turbulence_wind_fps"]] = {
             "light": 15.0, "moderate": 30.0, "severe": 45.0}[level] * 1.6878
         self.fdm[SETUP_PROPS["turbulence_severity"]] = TURBULENCE[level]
+
+    def set_atmosphere(self, delta_t_k: float = 0.0,
+                       wind_ned_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """A non-standard day (temperature bias, K) and a steady wind (towards north, east,
+        down, m/s) on the truth side. Set before trimming. The trim flies in the biased
+        temperature; the wind is switched on once the aircraft is trimmed in still air, so it
+        meets the wind as a step at t = 0 (JSBSim's initialisation clears the wind, and its
+        initial conditions with wind came out 2|w| off the requested airspeed in our tests)."""
+        self._atmosphere = (float(delta_t_k), tuple(float(v) for v in wind_ned_mps))
+        self.fdm[SETUP_PROPS["delta_t_r"]] = delta_t_k / RANKINE_TO_K
+
+    def _apply_wind(self) -> None:
+        if self._atmosphere is None:
+            return
+        for key, v in zip(("wind_north_fps", "wind_east_fps", "wind_down_fps"),
+                          self._atmosphere[1]):
+            self.fdm[SETUP_PROPS[key]] = v * M_TO_FT
+
+    def set_hinge_departure(self, scale: list[float], offset_nm: list[float]) -> None:
+        """The plant's hinge moments: JSBSim's design moment x scale + offset, per surface
+        (SURFACES order). The detector's onboard tables stay the design values. Set before
+        trimming, so the trimmed state's hinge moments already carry it."""
+        self._hinge_departure = (list(scale), list(offset_nm))
+        for node, v in zip(self._surf["hinge_scale"], scale):
+            node.set_double_value(float(v))
+        for node, v in zip(self._surf["hinge_offset_ftlbf"], offset_nm):
+            node.set_double_value(float(v) * NM_TO_FTLBF)
 
     def set_setpoints(self, pitch_rad: float | None = None, roll_rad: float | None = None,
                       heading_rad: float | None = None, airspeed_mps: float | None = None
@@ -348,9 +392,6 @@ class Airframe:
         per-step read of the lockstep."""
         return [n.get_double_value() * c for n, c in self._cmd_hinge]
 
-    def surface_commands_rad(self) -> list[float]:
-        return [n.get_double_value() for n in self._surf["cmd_rad"]]
-
     def surface_positions_rad(self) -> list[float]:
         return [n.get_double_value() for n in self._surf["pos_rad"]]
 
@@ -362,18 +403,12 @@ class Airframe:
     def hinge_moments_nm(self) -> list[float]:
         return [n.get_double_value() * FTLBF_TO_NM for n in self._surf["hinge_ftlbf"]]
 
-    def effectiveness(self) -> list[float]:
-        return [n.get_double_value() for n in self._surf["effectiveness"]]
-
     def flight_state(self) -> list[float]:
         """SI flight state in FLIGHT_STATE order (m, m/s, rad, rad/s)."""
         v = [n.get_double_value() for n in self._fs_nodes]
         v[0] *= FT_TO_M
         v[1] *= FT_TO_M
         return v
-
-    def flight_state_array(self) -> np.ndarray:
-        return np.array(self.flight_state())
 
     def sim_time_s(self) -> float:
         return self._node["time_s"].get_double_value()
