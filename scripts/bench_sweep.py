@@ -10,7 +10,8 @@ start-up (the cluster is up before the clock starts; its workers are cold, like 
 The last line is exactly ``scaling_2_workers=<x> dask_vs_pool=<y>`` with
 x = rate(2 workers) / rate(1 worker) and y = rate(dask) / rate(2-worker pool).
 Targets: x >= 1.8 and y within 10 % of 1. The machine's load average is printed first: on a
-shared machine other work takes cores from the pool, which shows up as x < 2.
+shared machine other work takes cores from the pool, which shows up as x < 2, and single runs
+of the same sweep differ by 30 % or more; hence the interleaved repeats, fastest kept.
 
 Sizing: a 6 s flight takes ~0.15 s here (about 40x real time), while a pool worker costs ~1 s
 once per sweep (interpreter + imports 0.6 s, numba cache load and aircraft check on its first

@@ -97,6 +97,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
     processes (default: the machine's cores) or the Dask scheduler at `scheduler`; write each
     record as it finishes, then summary.csv and summary.parquet. `progress`: True for a bar
     on stderr, or a callable(done, total)."""
+    # first, so that a bad `progress` raises before anything is written
+    report, close_progress = resolve(progress, f"sweep {sweep.name}")
     out_dir = Path(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
     cases = sweep.cases()
@@ -111,7 +113,6 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
     state = SweepResult(total=len(cases), skipped=len(cases) - len(todo), ran=0, failed=0,
                         out_dir=out_dir, grid_keys=list(sweep.grid_keys))
     lock = threading.Lock()
-    report, close_progress = resolve(progress, f"sweep {sweep.name}")
 
     def on_result(rec: dict[str, Any]) -> None:
         with lock:
