@@ -1,13 +1,23 @@
 """The Dask executor against a REAL local cluster (two worker processes on loopback): the
-same records as the local pool, and a case that raises is recorded failed, not lost."""
+same records as the local pool; a case that raises is recorded failed, not lost; and a case
+that kills its process fails only itself, not the other cases of its chunk."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
-from sweep_helpers import RAISE_MESSAGE, RAISE_RATE, TESTS_DIR, comparable, csv_without, sweep_dict
+from sweep_helpers import (
+    CRASH_RATE,
+    RAISE_MESSAGE,
+    RAISE_RATE,
+    TESTS_DIR,
+    comparable,
+    csv_without,
+    sweep_dict,
+)
 
+from ucav_jsb.batch import cluster as dask_executor
 from ucav_jsb.batch.runner import run_sweep
 from ucav_jsb.batch.store import load_records
 from ucav_jsb.config.sweep import sweep_from_dict
@@ -20,7 +30,7 @@ GRID = {"damage[0].surface": ["elevator_left", "aileron_left"],
 
 @pytest.fixture(scope="module")
 def cluster():
-    # The dask workers unpickle the test runner by reference (sweep_helpers.raising_runner),
+    # The dask workers unpickle the test runner by reference (sweep_helpers.crashing_runner),
     # so the tests folder must be on their path: they inherit this environment at start-up.
     with pytest.MonkeyPatch.context() as mp:
         import os
@@ -49,19 +59,37 @@ def test_dask_gives_the_same_records_as_the_local_pool(cluster, tmp_path: Path) 
     assert len((info() if callable(info) else info)["workers"]) == 2
 
 
-def test_a_case_that_raises_on_dask_is_recorded_failed(cluster, tmp_path: Path) -> None:
-    rates = [0.5, RAISE_RATE, 0.6]
+def test_chunks_cover_the_cases_and_end_in_single_cases() -> None:
+    for n, slots in [(40, 2), (7, 2), (3, 4), (1, 1), (1000, 16)]:
+        sizes = dask_executor.chunk_sizes(n, slots)
+        assert sum(sizes) == n and min(sizes) >= 1
+        assert max(sizes) <= dask_executor.MAX_CHUNK
+        assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+    assert len(dask_executor.chunk_sizes(40, 2)) < 20  # several cases to a task
+
+
+@pytest.mark.parametrize("chunking", ["default", "one chunk"])
+def test_a_case_that_raises_or_crashes_on_dask_fails_only_itself(cluster, tmp_path: Path,
+                                                                 monkeypatch,
+                                                                 chunking: str) -> None:
+    rates = [0.5, CRASH_RATE, RAISE_RATE, 0.6]
+    if chunking == "one chunk":  # all four cases in one task, the crash in the middle of it
+        monkeypatch.setattr(dask_executor, "chunk_sizes", lambda n, slots: [n])
     sw = sweep_from_dict(sweep_dict({"damage[0].failure_rate": rates}, seed=5,
                                     duration_s=2.0), tmp_path)
     out = tmp_path / "out"
     res = run_sweep(sw, out, scheduler=cluster.scheduler_address,
-                    runner="sweep_helpers:raising_runner")
-    assert (res.total, res.ran, res.failed) == (3, 3, 1)
+                    runner="sweep_helpers:crashing_runner")
+    assert (res.total, res.ran, res.failed) == (4, 4, 2)
     recs = {r["values"]["damage[0].failure_rate"]: r for r in load_records(out)}
     assert sorted(recs) == sorted(rates)
+    crash = recs[CRASH_RATE]
+    assert crash["status"] == "failed" and crash["summary"] is None
+    assert "worker process died" in crash["error"] and "signal 9" in crash["error"], crash
     bad = recs[RAISE_RATE]
     assert bad["status"] == "failed" and bad["summary"] is None
     assert bad["error"] == f"RuntimeError: {RAISE_MESSAGE}"
-    assert recs[0.5]["status"] == recs[0.6]["status"] == "ok"
-    # the record file of the failed case exists like any other
-    assert len(list((out / "cases").glob("*.json"))) == 3
+    for rate in (0.5, 0.6):  # before and after the crash, in the same task or not
+        assert recs[rate]["status"] == "ok", recs[rate]
+    # the record files of the failed cases exist like any other
+    assert len(list((out / "cases").glob("*.json"))) == 4

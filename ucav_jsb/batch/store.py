@@ -1,14 +1,25 @@
 """The case store: one JSON record per finished case in DIR/cases (written atomically, so
-`resume` loses and duplicates nothing), the sweep manifest, and the summary table."""
+`resume` loses and duplicates nothing), the sweep manifest, and the summary table beside them
+(summary.csv and summary.parquet, the same frame)."""
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ucav_jsb.config.sweep import Case, Sweep
-from ucav_jsb.results.files import atomic_write_text
+from ucav_jsb.config.sweep import Case
+from ucav_jsb.results.files import atomic_write, atomic_write_text
+from ucav_jsb.results.sweep_summary import read_summary_csv, summary_csv_text
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+MANIFEST = "sweep.json"
+SUMMARY_CSV = "summary.csv"
+SUMMARY_PARQUET = "summary.parquet"
+
 
 def case_path(out_dir: Path, c: Case | dict[str, Any]) -> Path:
     idx = c.index if isinstance(c, Case) else c["index"]
@@ -27,43 +38,32 @@ def load_records(out_dir: Path) -> list[dict[str, Any]]:
     return sorted(recs, key=lambda r: r["index"])
 
 
-SUMMARY_COLUMNS = ["index", "case_id", "run", "seed", "status", "error", "surface", "at_s",
-                   "failure_rate", "detected_grade", "detected_failure_rate",
-                   "detection_time_s", "outcome", "false_alarms", "sim_time_s",
-                   "wall_time_s"]
+def load_manifest(out_dir: Path) -> dict[str, Any]:
+    """DIR/sweep.json, or {} for a folder without one (its records alone still make a
+    report)."""
+    p = Path(out_dir) / MANIFEST
+    return json.loads(p.read_text()) if p.exists() else {}
 
 
-def summary_rows(records: list[dict[str, Any]], grid_keys: list[str]) -> list[dict[str, Any]]:
-    rows = []
-    for r in records:
-        s = r.get("summary") or {}
-        base = {"index": r["index"], "case_id": r["case_id"], "run": r.get("run"),
-                "seed": r.get("seed"), "status": r.get("status"), "error": r.get("error"),
-                "false_alarms": len(s.get("false_alarms", []) or []),
-                "sim_time_s": s.get("sim_time_s"), "wall_time_s": r.get("wall_time_s")}
-        for k in grid_keys:
-            v = r.get("values", {}).get(k)
-            base[k] = v if not isinstance(v, (dict, list)) else json.dumps(v, sort_keys=True)
-        events = s.get("events") or [{}]
-        for ev in events:
-            row = dict(base)
-            for k in ("surface", "at_s", "failure_rate", "detected_grade",
-                      "detected_failure_rate", "detection_time_s", "outcome"):
-                row[k] = ev.get(k)
-            rows.append(row)
-    return rows
+def write_summary(out_dir: Path, records: list[dict[str, Any]], grid_keys: list[str]
+                  ) -> "pd.DataFrame":
+    """Write DIR/summary.csv and DIR/summary.parquet from the records; returns the frame."""
+    out_dir = Path(out_dir)
+    text = summary_csv_text(records, grid_keys)
+    atomic_write_text(out_dir / SUMMARY_CSV, text)
+    frame = read_summary_csv(io.StringIO(text))
+    atomic_write(out_dir / SUMMARY_PARQUET,
+                 lambda tmp: frame.to_parquet(tmp, engine="pyarrow", index=False))
+    return frame
 
 
-def write_summary_csv(sweep_or_keys, records: list[dict[str, Any]], path: Path) -> None:
-    import csv
-    import io
-
-    keys = sweep_or_keys.grid_keys if isinstance(sweep_or_keys, Sweep) else list(sweep_or_keys)
-    rows = summary_rows(records, keys)
-    cols = SUMMARY_COLUMNS[:4] + keys + SUMMARY_COLUMNS[4:]
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
-    w.writeheader()
-    for row in rows:
-        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in cols})
-    atomic_write_text(path, buf.getvalue())
+def sweep_records(out_dir: Path, manifest: dict[str, Any] | None = None
+                  ) -> list[dict[str, Any]]:
+    """The records of the sweep in DIR's manifest (all of DIR/cases without one): a record
+    left in cases/ by another sweep run into the same folder is not one of its results."""
+    manifest = load_manifest(out_dir) if manifest is None else manifest
+    records = load_records(out_dir)
+    if "cases" not in manifest:
+        return records
+    planned = {(c["index"], c["case_id"]) for c in manifest["cases"]}
+    return [r for r in records if (r["index"], r["case_id"]) in planned]

@@ -33,7 +33,8 @@ class OutputError(Exception):
 
 
 RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "summary.json", "*.png")
-SWEEP_OUTPUTS = ("cases", "cases_stale", "report", "summary.csv", "sweep.json")
+SWEEP_OUTPUTS = ("cases", "cases_stale", "report", "summary.csv", "summary.parquet",
+                 "sweep.json")
 
 
 def prepare_dir(out_dir: Path, overwrite: bool, ours: tuple[str, ...] = RUN_OUTPUTS) -> Path:
