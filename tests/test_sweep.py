@@ -37,7 +37,7 @@ from sweep_helpers import (
 from ucav_jsb.cli import main
 from ucav_jsb.batch.runner import load_sweep_result, run_sweep
 from ucav_jsb.batch.store import load_records
-from ucav_jsb.results.files import _jsonable
+from ucav_jsb.jsonsafe import jsonable
 from ucav_jsb.viz.sweep_report import build_report
 from ucav_jsb.config.sweep import case_id, case_seed, load_sweep, sweep_from_dict
 
@@ -269,7 +269,7 @@ def test_the_result_headline_is_the_reports(pool_runs) -> None:
     out, res = pool_runs[2]
     build_report(out)
     saved = json.loads((out / "report" / "headline.json").read_text())
-    assert saved == _jsonable(res.headline)
+    assert saved == jsonable(res.headline)
     assert res.headline["cases"] == 4 and res.headline["events"] == 4
 
 
@@ -279,7 +279,7 @@ def test_a_saved_sweep_loads_as_the_result_it_returned(pool_runs) -> None:
     pd.testing.assert_frame_equal(loaded.summary, res.summary)
     assert loaded.records == res.records
     assert (loaded.total, loaded.ran, loaded.failed, loaded.out_dir) == (4, 4, 0, out)
-    assert loaded.grid_keys == res.grid_keys == list(DET_GRID)
+    assert loaded.value_keys == res.value_keys == list(DET_GRID)
     with pytest.raises(FileNotFoundError):
         load_sweep_result(out / "nothing-here")
 

@@ -15,12 +15,14 @@ from typing import TYPE_CHECKING, Any
 from ucav_jsb.config.scenario import scenario_from_dict
 from ucav_jsb.config.sweep import Case, Sweep
 from ucav_jsb.progress import ProgressArg, resolve
-from ucav_jsb.results.files import _jsonable, atomic_write_text
+from ucav_jsb.jsonsafe import jsonable
+from ucav_jsb.results.files import atomic_write_text
 from ucav_jsb.results.sweep_summary import headline, summary_frame
 
 from .cluster import _run_dask
 from .pool import DEFAULT_RUNNER, _run_local
-from .store import MANIFEST, case_path, load_manifest, sweep_records, write_summary
+from .store import (MANIFEST, case_path, load_manifest, manifest_value_keys, sweep_records,
+                    write_summary)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -41,7 +43,7 @@ def run_case(case: dict[str, Any]) -> dict[str, Any]:
         summary.pop("wall_time_s", None)
         summary.pop("realtime_factor", None)
         rec.update(status="ok" if res.completed else "failed", error=res.error,
-                   summary=_jsonable(summary))
+                   summary=jsonable(summary))
     except Exception as exc:  # the case failed; the sweep goes on
         rec.update(status="failed", error=f"{type(exc).__name__}: {exc}", summary=None)
     rec["wall_time_s"] = time.perf_counter() - t0
@@ -61,12 +63,12 @@ class SweepResult:
     failed: int
     records: list[dict[str, Any]] = field(default_factory=list)
     out_dir: Path | None = None
-    grid_keys: list[str] = field(default_factory=list)
+    value_keys: list[str] = field(default_factory=list)  # swept, then drawn keys
 
     @property
     def summary(self) -> "pd.DataFrame":
         """The summary table: the rows and columns of summary.csv, as pandas reads it."""
-        return summary_frame(self.records, self.grid_keys)
+        return summary_frame(self.records, self.value_keys)
 
     @property
     def headline(self) -> dict[str, Any]:
@@ -87,7 +89,7 @@ def load_sweep_result(out_dir: Path) -> SweepResult:
     total = len(manifest["cases"]) if "cases" in manifest else len(records)
     return SweepResult(total=total, skipped=0, ran=len(records),
                        failed=sum(r.get("status") != "ok" for r in records), records=records,
-                       out_dir=out_dir, grid_keys=list(manifest.get("grid_keys", [])))
+                       out_dir=out_dir, value_keys=manifest_value_keys(manifest))
 
 
 def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
@@ -103,7 +105,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
     cases = sweep.cases()
     manifest = {"name": sweep.name, "source": str(sweep.source) if sweep.source else None,
-                "grid_keys": sweep.grid_keys, "root_seed": sweep.root_seed,
+                "grid_keys": sweep.grid_keys, "varied_keys": sweep.varied_keys,
+                "value_keys": sweep.value_keys, "root_seed": sweep.root_seed,
                 "runs": sweep.runs, "cases": [c.to_json() for c in cases]}
     atomic_write_text(out_dir / MANIFEST, json.dumps(manifest, indent=1) + "\n")
     for tmp in (out_dir / "cases").glob(".*.json.*"):  # left by a kill mid-write
@@ -111,7 +114,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
     done_ids = _finished(out_dir, cases) if resume else set()
     todo = [c.to_json() for c in cases if (c.index, c.case_id) not in done_ids]
     state = SweepResult(total=len(cases), skipped=len(cases) - len(todo), ran=0, failed=0,
-                        out_dir=out_dir, grid_keys=list(sweep.grid_keys))
+                        out_dir=out_dir, value_keys=list(sweep.value_keys))
     lock = threading.Lock()
 
     def on_result(rec: dict[str, Any]) -> None:
@@ -134,7 +137,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
         close_progress()
     state.records = sweep_records(out_dir, manifest)
     state.failed = sum(r.get("status") != "ok" for r in state.records)
-    write_summary(out_dir, state.records, state.grid_keys)
+    write_summary(out_dir, state.records, state.value_keys)
     return state
 
 

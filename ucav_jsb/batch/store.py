@@ -67,3 +67,9 @@ def sweep_records(out_dir: Path, manifest: dict[str, Any] | None = None
         return records
     planned = {(c["index"], c["case_id"]) for c in manifest["cases"]}
     return [r for r in records if (r["index"], r["case_id"]) in planned]
+
+
+def manifest_value_keys(manifest: dict[str, Any]) -> list[str]:
+    """The keys a sweep's cases set (summary.csv's value columns): swept, then drawn. A
+    folder written before draws existed has only grid_keys."""
+    return list(manifest.get("value_keys", manifest.get("grid_keys", [])))

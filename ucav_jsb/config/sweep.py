@@ -26,6 +26,8 @@ from pydantic_core import PydanticCustomError
 
 from ucav_jsb.fields import Block, Integer, Real, Seed, StrictModel, _Range
 
+from ucav_jsb.jsonsafe import jsonable
+
 from .dotted import set_dotted
 from .problems import FILE_PATH, Problem, ScenarioError, problems_from_validation_error
 from .scenario import scenario_from_dict, scenario_json_schema
@@ -346,7 +348,7 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
                         problems.append(Problem(p.path, f"{p.message} (case {index}"
                                                 f"{': ' + where if where else ''})"))
                 if resolved is not None:
-                    cases.append(Case(index, case_id(resolved), _jsonable(values), run, seed,
+                    cases.append(Case(index, case_id(resolved), jsonable(values), run, seed,
                                       resolved, str(scen_dir)))
                 index += 1
     if problems:
@@ -359,7 +361,5 @@ def _short(v: Any) -> str:
     return t if len(t) <= 40 else t[:37] + "..."
 
 
-def _jsonable(x: Any) -> Any:
-    return json.loads(json.dumps(x))
 
 

@@ -9,14 +9,14 @@ their shortest exact form (``repr``), so reading a CSV back gives the very same 
 from __future__ import annotations
 
 import json
-import math
 import os
 import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
+
+from ucav_jsb.jsonsafe import jsonable
 
 if TYPE_CHECKING:  # the sweep's parent and Dask tasks import this module without pandas work
     import pandas as pd
@@ -83,23 +83,8 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write(path, write)
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    return x
-
-
 def write_json(path: Path, data: Any) -> None:
-    atomic_write_text(path, json.dumps(_jsonable(data), indent=2) + "\n")
+    atomic_write_text(path, json.dumps(jsonable(data), indent=2) + "\n")
 
 
 def write_timeseries(frame: pd.DataFrame, path: Path, metadata: Mapping[str, Any] | None = None
@@ -115,7 +100,7 @@ def write_timeseries(frame: pd.DataFrame, path: Path, metadata: Mapping[str, Any
 
         table = pa.Table.from_pandas(frame, preserve_index=True)
         meta = dict(table.schema.metadata or {})
-        meta[PARQUET_METADATA_KEY] = json.dumps(_jsonable(dict(metadata or {}))).encode()
+        meta[PARQUET_METADATA_KEY] = json.dumps(jsonable(dict(metadata or {}))).encode()
         table = table.replace_schema_metadata(meta)
         atomic_write(path, lambda tmp: pq.write_table(table, tmp))
     else:

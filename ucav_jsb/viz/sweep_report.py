@@ -13,8 +13,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ucav_jsb.batch.store import load_manifest, sweep_records, write_summary
-from ucav_jsb.results.files import _jsonable, atomic_write_text
+from ucav_jsb.batch.store import load_manifest, manifest_value_keys, sweep_records, write_summary
+from ucav_jsb.jsonsafe import jsonable
+from ucav_jsb.results.files import atomic_write_text
 from ucav_jsb.results.sweep_summary import event_rows, headline
 from ucav_jsb.surfaces import SURFACES
 
@@ -164,14 +165,14 @@ def build_report(out_dir: Path) -> Path:
     records = sweep_records(out_dir, manifest)
     if not records:
         raise FileNotFoundError(f"no case results in {out_dir / 'cases'}")
-    write_summary(out_dir, records, manifest.get("grid_keys", []))
+    write_summary(out_dir, records, manifest_value_keys(manifest))
     rep = out_dir / "report"
     rep.mkdir(exist_ok=True)
     ev = event_rows(records)
     for name, (_, make) in FIGURES.items():
         make(records, ev).savefig(rep / name, dpi=100)
     h = headline(records)
-    atomic_write_text(rep / "headline.json", json.dumps(_jsonable(h), indent=2) + "\n")
+    atomic_write_text(rep / "headline.json", json.dumps(jsonable(h), indent=2) + "\n")
     atomic_write_text(rep / "index.html", _html(manifest.get("name", out_dir.name), h,
                                                 worst_cases(records), len(manifest.get(
                                                     "cases", records))))
