@@ -153,7 +153,7 @@ def test_cli_run_parquet_and_closing_lines(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     assert (tmp_path / "out" / "timeseries.parquet").is_file()
     assert not (tmp_path / "out" / "timeseries.csv").exists()
-    assert "false alarm" in res.stdout
+    assert "false alarm" in res.stdout and "regrade" in res.stdout
     assert "elevator_left failure 0.50 -> detected" in res.stdout
 
 

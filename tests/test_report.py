@@ -8,6 +8,8 @@ import csv
 import io
 import json
 import math
+
+import numpy as np
 import re
 import statistics
 from pathlib import Path
@@ -86,7 +88,8 @@ def test_headline_numbers_from_records() -> None:
     mine = my_headline(recs)
     assert h["cases"] == 10 and h["failed_cases"] == 1
     assert h["events"] == mine["events"] == 10
-    assert h["outcomes"] == {"detected": 7, "wrong_grade": 1, "missed": 1, "unobservable": 1}
+    assert h["outcomes"] == {"detected": 7, "unstable": 0, "wrong_grade": 1, "missed": 1,
+                             "unobservable": 1, "below_resolution": 0, "not_flown": 0}
     assert h["detected_pct"] == pytest.approx(70.0)
     assert h["detected_observable_pct"] == pytest.approx(100.0 * 7 / 9)
     assert h["median_detection_s"] == pytest.approx(statistics.median(times)) == 0.95
@@ -100,6 +103,44 @@ def test_headline_numbers_from_records() -> None:
     assert [x["why"] for x in w[:4]] == ["failed: boom", "wrong_grade", "missed",
                                         "unobservable"]
     assert w[4]["why"] == "3 false alarm(s)"
+
+
+def test_rates_leave_out_below_resolution_and_not_flown() -> None:
+    recs = [_rec(0, [_ev("elevator_left", 0.3, "detected", 0.9, 0.3)]),
+            _rec(1, [_ev("elevator_left", 0.04, "below_resolution")]),
+            _rec(2, [_ev("elevator_left", 0.5, "not_flown")]),
+            _rec(3, [_ev("elevator_left", 0.5, "unstable", 0.9, 0.5)]),
+            _rec(4, [_ev("rudder", 0.5, "unobservable")])]
+    h = headline(recs)
+    assert h["events"] == 5 and h["flown_events"] == 3
+    assert h["detected_pct"] == pytest.approx(100 / 3)
+    assert h["unstable_pct"] == pytest.approx(100 / 3)
+    assert h["detected_observable_pct"] == pytest.approx(50.0)
+    assert h["median_detection_s"] == pytest.approx(0.9)  # the detected event's only
+
+
+def test_breakdown_by_key_finds_where_it_fails() -> None:
+    """A drawn hinge scale that breaks the detector beyond 1.1: the table per bin shows it."""
+    from ucav_jsb.results.sweep_summary import breakdown
+
+    recs = []
+    for i, s in enumerate(np.linspace(0.8, 1.2, 40)):
+        good = s < 1.1
+        ev = _ev("elevator_left", 0.3, "detected" if good else "wrong_grade", 0.9,
+                 0.3 if good else 0.5)
+        r = _rec(i, [ev], false_alarms=0 if good else 2)
+        r["values"] = {"plant.hinge_scale.elevator_left": float(s), "turbulence": "light"}
+        recs.append(r)
+    b = breakdown(recs, ["plant.hinge_scale.elevator_left", "turbulence"])
+    rows = b["plant.hinge_scale.elevator_left"]["rows"]
+    assert b["plant.hinge_scale.elevator_left"]["numeric"] and len(rows) == 5
+    assert sum(r["cases"] for r in rows) == 40
+    assert [r["detected_pct"] for r in rows[:3]] == [100.0, 100.0, 100.0]
+    assert rows[-1]["wrong_grade_pct"] == 100.0 and rows[-1]["false_alarms_per_hour"] > 0
+    assert rows[0]["false_alarms_per_hour"] == 0.0
+    (only,) = b["turbulence"]["rows"]
+    assert only["cases"] == 40 and not b["turbulence"]["numeric"]
+    assert [r["value"] for r in b["surface"]["rows"]] == ["elevator_left"]
 
 
 def test_headline_of_records_without_detections_is_not_a_crash() -> None:
@@ -153,11 +194,11 @@ def test_report_rebuilds_summary_figures_and_index(sweep_dir: Path) -> None:
     text = re.sub(r"<[^>]+>", " ", page)
     text = re.sub(r"\s+", " ", text)
     assert "6 of 6 (3 failed)" in text
-    assert f"{mine['detected_pct']:.3g} % of the events of the cases that flew" in text
+    assert f"{mine['detected_pct']:.3g} % detected ({mine['detected']})" in text
     assert f"median {mine['median']:.3g} s" in text
     assert f"95th percentile {mine['p95']:.3g} s" in text
     assert f"{mine['fa_per_hour']:.3g} per hour" in text
-    assert f"{mine['events']}: {mine['detected']} detected" in text
+    assert f"{mine['events']}: {mine['events']} flown" in text
 
     for name in FIGURES:  # each figure shown and linked
         assert f"src='{name}'" in page and f"href='{name}'" in page, name
@@ -197,3 +238,28 @@ def test_report_on_a_dir_without_results_exits_2(tmp_path: Path, kind: str) -> N
     assert result.exit_code == 2
     assert "no case results" in result.stderr
     assert not (d / "report").exists()
+
+
+def test_a_sweep_without_damage_reports_false_alarms_only(tmp_path: Path) -> None:
+    data = sweep_dict({"commands.pitch_deg": [1.0, 3.0]}, name="quiet", damage=[])
+    path = write_sweep(tmp_path / "quiet.yaml", data)
+    result = invoke("sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "2")
+    assert result.exit_code == 0, result.stderr
+    last = result.stdout.strip().splitlines()[-1]
+    assert last.startswith("no damage events: ") and "false alarms" in last
+    assert "nan" not in result.stdout
+    page = (tmp_path / "out" / "report" / "index.html").read_text()
+    assert "false alarms only" in page and "nan" not in page.lower().replace("nanosec", "")
+    assert (tmp_path / "out" / "report" / "false_alarms_per_case.png").is_file()
+    assert not (tmp_path / "out" / "report" / "grade_confusion.png").exists()
+
+
+def test_report_has_a_breakdown_per_swept_key(sweep_dir: Path) -> None:
+    rep = sweep_dir / "report"
+    page = (rep / "index.html").read_text()
+    assert "Where it breaks" in page
+    assert "<code>damage[0].failure_rate</code>" in page
+    assert (rep / "by_damage_0_failure_rate.png").is_file()
+    b = json.loads((rep / "breakdown.json").read_text())
+    rows = b["damage[0].failure_rate"]["rows"]
+    assert [r["value"] for r in rows] == ["0.3", "0.5", "0.7"]

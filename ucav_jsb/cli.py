@@ -107,12 +107,15 @@ def run(file: Path, out_dir: Path, overwrite: bool, no_plots: bool, fmt: str | N
         if "outcome" in ev:
             dt = ev.get("detection_time_s")
             extra = (f" -> {ev['outcome']}, grade {ev.get('detected_grade')}"
-                     + (f" in {dt:.2f} s" if dt is not None else ""))
+                     + (f" in {dt:.2f} s" if dt is not None else "")
+                     + (f", {ev['regrades']} regrade(s)" if ev.get("regrades") else ""))
         click.echo(f"  {ev['at_s']:.2f} s {ev['surface']} failure {ev['failure_rate']:.2f}"
                    f"{extra}")
     fas = res.summary.get("false_alarms")
     if fas is not None:
-        click.echo(f"  {len(fas)} false alarm{'s' if len(fas) != 1 else ''}"
+        regrades = res.summary.get("regrades", 0)
+        click.echo(f"  {regrades} regrade{'s' if regrades != 1 else ''}, "
+                   f"{len(fas)} false alarm{'s' if len(fas) != 1 else ''}"
                    + "".join(f"; {fa['surface']} grade {fa['grade']} at {fa['time_s']:.2f} s"
                              for fa in fas[:5]) + ("; ..." if len(fas) > 5 else ""))
     if not res.completed:
@@ -123,6 +126,22 @@ def run(file: Path, out_dir: Path, overwrite: bool, no_plots: bool, fmt: str | N
 
 
 EXIT_CASES_FAILED = 3
+
+
+def headline_line(h: dict) -> str:
+    """The sweep's closing line: rates over the flown events, or false alarms only."""
+    fa = (f"{h['false_alarms']} false alarms ({h['false_alarms_per_hour']:.3g} per hour of "
+          f"flight)")
+    if not h["events"]:
+        return f"no damage events: {fa}"
+    oc = h["outcomes"]
+    return (f"of {h['flown_events']} flown events: detected {h['detected_pct']:.1f} %, wrong "
+            f"{h['wrong_grade_pct']:.1f} %, unstable {h['unstable_pct']:.1f} % "
+            f"({h['regrades']} regrades), missed {h['missed_pct']:.1f} %, unobservable "
+            f"{h['unobservable_pct']:.1f} % ({h['detected_observable_pct']:.1f} % of the "
+            f"observable detected); {oc['below_resolution']} below resolution, "
+            f"{oc['not_flown']} not flown; median {h['median_detection_s']:.2f} s, p95 "
+            f"{h['p95_detection_s']:.2f} s; {fa}")
 
 
 @main.command()
@@ -161,20 +180,9 @@ def sweep(file: Path, out_dir: Path, workers: int | None, scheduler: str | None,
             click.echo(f"{out_dir}: {exc} (or --resume to continue a sweep)", err=True)
             raise SystemExit(EXIT_BAD_INPUT) from None
     t0 = time.monotonic()
-    tty = sys.stderr.isatty()
-    bar = None
-    if tty:
-        bar = click.progressbar(length=len(sw.cases()), label=f"sweep {sw.name}",
-                                file=sys.stderr, show_eta=True, show_pos=True)
-        bar.__enter__()
-
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.update(done - bar.pos)
-
     try:
         res = run_sweep(sw, out_dir, workers=workers, scheduler=scheduler, resume=resume,
-                        progress=progress)
+                        progress=True)
     except KeyboardInterrupt:
         click.echo(f"\ninterrupted: finished cases are kept in {out_dir}/cases; "
                    "run again with --resume", err=True)
@@ -182,21 +190,14 @@ def sweep(file: Path, out_dir: Path, workers: int | None, scheduler: str | None,
     except OSError as exc:
         click.echo(f"sweep failed: {exc}", err=True)
         raise SystemExit(EXIT_RUN_FAILED) from None
-    finally:
-        if bar is not None:
-            bar.__exit__(None, None, None)
     click.echo(f"{res.total} cases: {res.skipped} already done, {res.ran} run, "
                f"{res.failed} failed, in {time.monotonic() - t0:.1f} s")
-    click.echo(f"wrote {out_dir / 'summary.csv'}")
+    click.echo(f"wrote {out_dir / 'summary.csv'} and {out_dir / 'summary.parquet'}")
     if not no_report:
-        from ucav_jsb.viz.sweep_report import build_report, headline
+        from ucav_jsb.viz.sweep_report import build_report
 
-        index = build_report(out_dir)
-        h = headline(res.records)
-        click.echo(f"wrote {index}")
-        click.echo(f"detected {h['detected_pct']:.1f} % of {h['events']} events; median "
-                   f"{h['median_detection_s']:.2f} s, p95 {h['p95_detection_s']:.2f} s; "
-                   f"{h['false_alarms']} false alarms")
+        click.echo(f"wrote {build_report(out_dir)}")
+    click.echo(headline_line(res.headline))
     if res.failed:
         for r in res.records:
             if r.get("status") != "ok":

@@ -4,6 +4,7 @@ numbers, built from the saved case records alone (so `ucav-jsb report DIR` can r
 from __future__ import annotations
 
 import html
+import re
 import json
 import math
 from pathlib import Path
@@ -16,7 +17,7 @@ from matplotlib.figure import Figure
 from ucav_jsb.batch.store import load_manifest, manifest_value_keys, sweep_records, write_summary
 from ucav_jsb.jsonsafe import jsonable
 from ucav_jsb.results.files import atomic_write_text
-from ucav_jsb.results.sweep_summary import event_rows, headline
+from ucav_jsb.results.sweep_summary import breakdown, event_rows, headline
 from ucav_jsb.surfaces import SURFACES
 
 
@@ -130,6 +131,41 @@ FIGURES = {
 }
 
 
+_STACK = (("detected", "tab:green"), ("unstable", "tab:olive"), ("wrong_grade", "tab:red"),
+          ("missed", "tab:orange"), ("unobservable", "0.6"))
+
+
+def fig_breakdown(key: str, rows: list[dict[str, Any]]) -> Figure:
+    """Outcome shares of the flown events per value (or bin) of one key, false alarms per hour
+    on the right axis: where along the key the detector starts to fail."""
+    fig, ax = _fig(8, 4)
+    x = np.arange(len(rows))
+    bottom = np.zeros(len(rows))
+    for outcome, colour in _STACK:
+        share = np.array([r["outcomes"][outcome] / r["flown_events"] if r["flown_events"]
+                          else 0.0 for r in rows])
+        ax.bar(x, share, bottom=bottom, color=colour, label=outcome, width=0.7)
+        bottom += share
+    ax.set_xticks(x, [r["value"] for r in rows], fontsize=7, rotation=20, ha="right")
+    ax.set_ylim(0, 1.0)
+    ax.set_ylabel("share of flown events")
+    ax2 = ax.twinx()
+    ax2.plot(x, [r["false_alarms_per_hour"] for r in rows], "kD-", ms=4, lw=1,
+             label="false alarms per hour")
+    ax2.set_ylabel("false alarms per hour")
+    ax2.set_ylim(bottom=0)
+    ax.set_title(f"Outcomes by {key}")
+    handles = ax.get_legend_handles_labels()
+    h2 = ax2.get_legend_handles_labels()
+    ax.legend(handles[0] + h2[0], handles[1] + h2[1], fontsize=7, loc="upper left",
+              bbox_to_anchor=(1.08, 1.0))
+    return fig
+
+
+def breakdown_file(key: str) -> str:
+    return "by_" + re.sub(r"[^A-Za-z0-9]+", "_", key).strip("_") + ".png"
+
+
 def worst_cases(records: list[dict[str, Any]], n: int = 15) -> list[dict[str, Any]]:
     """Failed cases, then wrong grades, misses and false alarms, then the slowest."""
     rows = []
@@ -142,13 +178,14 @@ def worst_cases(records: list[dict[str, Any]], n: int = 15) -> list[dict[str, An
         for e in s.get("events") or []:
             o = e.get("outcome")
             t = e.get("detection_time_s")
-            if o in ("wrong_grade", "missed", "unobservable"):
-                rows.append(({"wrong_grade": 1, "missed": 2, "unobservable": 3}[o], 0.0, r, e,
-                             o))
+            rank = {"wrong_grade": 1, "unstable": 2, "missed": 3, "unobservable": 4}.get(o)
+            if rank is not None:
+                regr = f", {e.get('regrades')} regrade(s)" if e.get("regrades") else ""
+                rows.append((rank, 0.0, r, e, f"{o}{regr}"))
             elif t is not None:
-                rows.append((5, -t, r, e, f"detected in {t:.3f} s"))
+                rows.append((6, -t, r, e, f"detected in {t:.3f} s"))
         if fa:
-            rows.append((4, -fa, r, None, f"{fa} false alarm(s)"))
+            rows.append((5, -fa, r, None, f"{fa} false alarm(s)"))
     rows.sort(key=lambda x: (x[0], x[1], x[2]["index"]))
     out = []
     for rank, _, r, e, why in rows[:n]:
@@ -169,13 +206,22 @@ def build_report(out_dir: Path) -> Path:
     rep = out_dir / "report"
     rep.mkdir(exist_ok=True)
     ev = event_rows(records)
-    for name, (_, make) in FIGURES.items():
-        make(records, ev).savefig(rep / name, dpi=100)
     h = headline(records)
+    figures = FIGURES if h["events"] else {k: v for k, v in FIGURES.items()
+                                           if k == "false_alarms_per_case.png"}
+    for old in rep.glob("*.png"):  # a rebuilt report must not keep a stale figure
+        old.unlink()
+    for name, (_, make) in figures.items():
+        make(records, ev).savefig(rep / name, dpi=100)
+    by_key = breakdown(records, manifest_value_keys(manifest)) if h["events"] else {}
+    for key, b in by_key.items():
+        if len(b["rows"]) > 1:
+            fig_breakdown(key, b["rows"]).savefig(rep / breakdown_file(key), dpi=80)
     atomic_write_text(rep / "headline.json", json.dumps(jsonable(h), indent=2) + "\n")
+    atomic_write_text(rep / "breakdown.json", json.dumps(jsonable(by_key), indent=1) + "\n")
     atomic_write_text(rep / "index.html", _html(manifest.get("name", out_dir.name), h,
                                                 worst_cases(records), len(manifest.get(
-                                                    "cases", records))))
+                                                    "cases", records)), figures, by_key))
     return rep / "index.html"
 
 
@@ -191,9 +237,50 @@ def _event_label(ev: dict[str, Any] | None) -> str:
     return f"{ev['surface']} f={ev['failure_rate']}" if ev else ""
 
 
-def _html(name: str, h: dict[str, Any], worst: list[dict[str, Any]], planned: int) -> str:
+def _breakdown_html(by_key: dict[str, dict[str, Any]]) -> str:
+    e = html.escape
+    parts = []
+    for key, b in by_key.items():
+        rows = "".join(
+            f"<tr><td>{e(str(r['value']))}</td><td>{r['cases']}</td><td>{r['flown_events']}</td>"
+            f"<td>{_fmt(r['detected_pct'], ' %')}</td><td>{_fmt(r['wrong_grade_pct'], ' %')}</td>"
+            f"<td>{_fmt(r['unstable_pct'], ' %')}</td><td>{_fmt(r['missed_pct'], ' %')}</td>"
+            f"<td>{_fmt(r['unobservable_pct'], ' %')}</td>"
+            f"<td>{_fmt(r['false_alarms_per_hour'])}</td>"
+            f"<td>{_fmt(r['median_detection_s'], ' s')}</td>"
+            f"<td>{_fmt(r['p95_detection_s'], ' s')}</td></tr>" for r in b["rows"])
+        fig = (f"<br><img src='{breakdown_file(key)}' width='640'>" if len(b["rows"]) > 1
+               else "")
+        parts.append(
+            f"<h3><code>{e(key)}</code></h3><table><tr><th>value</th><th>cases</th>"
+            "<th>flown events</th><th>detected</th><th>wrong</th><th>unstable</th>"
+            "<th>missed</th><th>unobservable</th><th>false alarms / h</th>"
+            f"<th>median time</th><th>p95 time</th></tr>{rows}</table>{fig}")
+    return "".join(parts)
+
+
+def _html(name: str, h: dict[str, Any], worst: list[dict[str, Any]], planned: int,
+          figures: dict[str, Any], by_key: dict[str, dict[str, Any]]) -> str:
     e = html.escape
     oc = h["outcomes"]
+    if h["events"]:
+        events_rows = (
+            f"<tr><th>damage events</th><td>{h['events']}: {h['flown_events']} flown "
+            f"({oc['below_resolution']} below resolution, {oc['not_flown']} not flown, left "
+            f"out of the rates)</td></tr>"
+            f"<tr><th>of the flown events</th><td>{_fmt(h['detected_pct'], ' %')} detected "
+            f"({oc['detected']}), {_fmt(h['wrong_grade_pct'], ' %')} wrong grade "
+            f"({oc['wrong_grade']}), {_fmt(h['unstable_pct'], ' %')} unstable "
+            f"({oc['unstable']}, {h['regrades']} regrades), {_fmt(h['missed_pct'], ' %')} "
+            f"missed ({oc['missed']}), {_fmt(h['unobservable_pct'], ' %')} unobservable "
+            f"({oc['unobservable']}); {_fmt(h['detected_observable_pct'], ' %')} of the "
+            f"observable ones detected</td></tr>"
+            f"<tr><th>detection time</th><td>median {_fmt(h['median_detection_s'], ' s')}, "
+            f"95th percentile {_fmt(h['p95_detection_s'], ' s')}, max "
+            f"{_fmt(h['max_detection_s'], ' s')} (detected events)</td></tr>")
+    else:
+        events_rows = ("<tr><th>damage events</th><td>none: this sweep measures false alarms "
+                       "only</td></tr>")
     rows = "".join(
         f"<tr><td>{w['index']}</td><td><code>{e(w['case_id'])}</code></td>"
         f"<td>{e(json.dumps(w['values'], sort_keys=True))}</td>"
@@ -202,7 +289,7 @@ def _html(name: str, h: dict[str, Any], worst: list[dict[str, Any]], planned: in
         f"record</a></td></tr>" for w in worst)
     figs = "".join(f"<figure><a href='{n}'><img src='{n}' width='640'></a>"
                    f"<figcaption>{e(cap)}</figcaption></figure>"
-                   for n, (cap, _) in FIGURES.items())
+                   for n, (cap, _) in figures.items())
     return f"""<!doctype html>
 <html><head><meta charset="utf-8"><title>{e(name)} — ucav-jsb sweep report</title>
 <style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}
@@ -212,20 +299,17 @@ figure{{display:inline-block;margin:0.5em}}</style></head><body>
 <h2>Headline</h2>
 <table>
 <tr><th>cases</th><td>{h['cases']} of {planned} ({h['failed_cases']} failed)</td></tr>
-<tr><th>damage events</th><td>{h['events']}: {oc['detected']} detected,
- {oc['wrong_grade']} wrong grade, {oc['missed']} missed, {oc['unobservable']} unobservable</td></tr>
-<tr><th>detected</th><td>{_fmt(h['detected_pct'], ' %')} of the events of the cases that
- flew ({h['failed_cases']} failed cases flew nothing);
- {_fmt(h['detected_observable_pct'], ' %')} of observable ones</td></tr>
-<tr><th>detection time</th><td>median {_fmt(h['median_detection_s'], ' s')},
- 95th percentile {_fmt(h['p95_detection_s'], ' s')},
- max {_fmt(h['max_detection_s'], ' s')}</td></tr>
+{events_rows}
 <tr><th>false alarms</th><td>{h['false_alarms']} in {_fmt(h['flight_hours'], ' h')} of flight
  = {_fmt(h['false_alarms_per_hour'], ' per hour')}</td></tr>
 </table>
 <p><a href="../summary.csv">summary.csv</a> (one row per case × damage event) ·
 <a href="headline.json">headline.json</a></p>
 <h2>Figures</h2>{figs}
+<h2>Where it breaks</h2>
+<p>Outcomes of the flown events by every swept or drawn key (numeric keys with many values in
+five equal-count bins); false alarms per hour of the cases in each row.</p>
+{_breakdown_html(by_key)}
 <h2>Worst cases</h2>
 <table><tr><th>case</th><th>id</th><th>swept values</th><th>event</th><th>why</th><th></th></tr>
 {rows}</table>
