@@ -29,7 +29,6 @@ PROFILE_KINDS: tuple[str, ...] = ("constant", "step", "square", "sine", "doublet
 class Profile(Protocol):
     """What the co-simulation needs from a setpoint profile."""
 
-
     def values(self, t: np.ndarray) -> np.ndarray:
         """The setpoint at each time in ``t``."""
         ...
@@ -47,7 +46,6 @@ def _as_float_array(t: np.ndarray) -> np.ndarray:
 class Constant:
     level: float
 
-
     def values(self, t: np.ndarray) -> np.ndarray:
         return np.full_like(_as_float_array(t), self.level)
 
@@ -63,7 +61,6 @@ class Step:
     at_s: float
     initial: float = 0.0
 
-
     def values(self, t: np.ndarray) -> np.ndarray:
         t = _as_float_array(t)
         return np.where(t >= self.at_s, self.level, self.initial)
@@ -73,21 +70,14 @@ class Step:
 
 
 @dataclass(frozen=True, slots=True)
-class Square:
-    """``offset + amplitude`` for the first half period after ``start_s``, then ``offset -
-    amplitude`` for the second half, repeating; ``offset`` before ``start_s``."""
+class _Periodic:
+    """The periodic kinds' shared shape: ``offset`` before ``start_s``, then a wave of
+    ``amplitude`` about ``offset``."""
 
     amplitude: float
     period_s: float
     offset: float = 0.0
     start_s: float = 0.0
-
-
-    def values(self, t: np.ndarray) -> np.ndarray:
-        t = _as_float_array(t)
-        phase = np.mod((t - self.start_s) / self.period_s, 1.0)
-        wave = np.where(phase < 0.5, self.amplitude, -self.amplitude)
-        return np.where(t < self.start_s, self.offset, self.offset + wave)
 
     def bounds(self) -> tuple[float, float]:
         a = abs(self.amplitude)
@@ -95,24 +85,26 @@ class Square:
 
 
 @dataclass(frozen=True, slots=True)
-class Sine:
+class Square(_Periodic):
+    """``offset + amplitude`` for the first half period after ``start_s``, then ``offset -
+    amplitude`` for the second half, repeating; ``offset`` before ``start_s``."""
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        t = _as_float_array(t)
+        phase = np.mod((t - self.start_s) / self.period_s, 1.0)
+        wave = np.where(phase < 0.5, self.amplitude, -self.amplitude)
+        return np.where(t < self.start_s, self.offset, self.offset + wave)
+
+
+@dataclass(frozen=True, slots=True)
+class Sine(_Periodic):
     """``offset`` before ``start_s``; ``offset + amplitude*sin(2*pi*(t - start_s)/period_s)``
     from ``start_s`` on (so the profile is continuous at the start)."""
-
-    amplitude: float
-    period_s: float
-    offset: float = 0.0
-    start_s: float = 0.0
-
 
     def values(self, t: np.ndarray) -> np.ndarray:
         t = _as_float_array(t)
         wave = self.amplitude * np.sin(TWO_PI * (t - self.start_s) / self.period_s)
         return np.where(t < self.start_s, self.offset, self.offset + wave)
-
-    def bounds(self) -> tuple[float, float]:
-        a = abs(self.amplitude)
-        return (self.offset - a, self.offset + a)
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,7 +116,6 @@ class Doublet:
     at_s: float
     width_s: float
     offset: float = 0.0
-
 
     def values(self, t: np.ndarray) -> np.ndarray:
         dt = _as_float_array(t) - self.at_s
