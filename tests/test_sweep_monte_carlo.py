@@ -103,8 +103,15 @@ def test_a_key_both_swept_and_drawn_is_a_problem() -> None:
 def test_drawn_values_identical_across_worker_counts(tmp_path: Path) -> None:
     sw = _sweep(runs=3, vary={"plant.hinge_scale.elevator_left": {"normal": [1.0, 0.1]},
                               "atmosphere.delta_t_k": {"uniform": [-15.0, 15.0]}})
-    run_sweep(sw, tmp_path / "one", workers=1)
+    res = run_sweep(sw, tmp_path / "one", workers=1)
     run_sweep(sw, tmp_path / "two", workers=2)
+    # the drawn values are columns of summary.csv (and of the result's frame)
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "one" / "summary.csv")
+    for key in sw.varied_keys:
+        assert list(table[key]) == [c.values[key] for c in sw.cases()]
+    assert list(res.summary.columns) == list(table.columns)
     one, two = load_records(tmp_path / "one"), load_records(tmp_path / "two")
     assert [r["values"] for r in one] == [r["values"] for r in two] == \
         [c.values for c in sw.cases()]
