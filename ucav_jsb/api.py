@@ -123,6 +123,8 @@ def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: b
         "wall_time_s": wall,
         "realtime_factor": flight.sim_time_s / wall if wall > 0 else float("inf"),
         "trim": flight.trim, "events": flight.events}
+    if flight.rig is not None:
+        summary["rig"] = flight.rig
     if isinstance(flight.detector, _FlownDetector):
         t = frame.index.to_numpy()
         truth_current = {s: np.abs(frame[f"{s}_hinge_nm"].to_numpy()) * k

@@ -18,6 +18,7 @@ import click
 from ucav_jsb import __version__
 from ucav_jsb.config.problems import Problem
 from ucav_jsb.config.scenario import scenario_json_schema, validate_file
+from ucav_jsb.surfaces import SURFACES
 
 EXIT_BAD_INPUT = 2  # the same code click uses for usage errors: "you gave me something wrong"
 
@@ -218,6 +219,45 @@ def report(out_dir: Path) -> None:
         click.echo(f"{out_dir}: {exc}", err=True)
         raise SystemExit(EXIT_BAD_INPUT) from None
     click.echo(f"wrote {index}")
+
+
+@main.command("rig-emulator")
+@click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on.")
+@click.option("--port", type=click.IntRange(0, 65535), default=9000, show_default=True,
+              help="UDP port (0: a free one, printed).")
+@click.option("--surface", type=click.Choice(SURFACES), default="elevator_left",
+              show_default=True, help="The surface this bench serves (the scenario's "
+              "rig.surface).")
+@click.option("--aircraft", default="ucav", show_default=True,
+              help="Aircraft folder (name or path) whose actuators.yaml gives the servo.")
+def rig_emulator(host: str, port: int, surface: str, aircraft: str) -> None:
+    """Serve one surface's actuator over UDP, as a physical rig bench would (the reference
+    bench for a scenario's rig block). Stops on Ctrl-C or SIGTERM."""
+    import signal
+    import threading
+
+    from ucav_jsb.config.scenario import resolve_aircraft_dir
+    from ucav_jsb.sim.rig_emulator import emulator_for, open_socket, serve
+
+    try:
+        bench = emulator_for(resolve_aircraft_dir(aircraft, Path.cwd()), surface)
+        sock = open_socket(host, port)
+    except (OSError, ValueError) as exc:
+        click.echo(f"rig-emulator: {exc}", err=True)
+        raise SystemExit(EXIT_BAD_INPUT) from None
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    bound_host, bound_port = sock.getsockname()[:2]
+    click.echo(f"rig-emulator: {surface} listening on {bound_host}:{bound_port}")
+    try:
+        serve(sock, bench, stop)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        sock.close()
+    c = bench.counts
+    click.echo(f"rig-emulator: stopped; {c['sessions']} session(s), {c['finished']} finished, "
+               f"{c['steps']} steps, {c['dropped']} datagram(s) dropped")
 
 
 if __name__ == "__main__":  # python -m ucav_jsb.cli, before the package is installed

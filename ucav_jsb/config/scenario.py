@@ -43,13 +43,14 @@ from pydantic.json_schema import SkipJsonSchema
 from pydantic_core import PydanticCustomError
 
 from ucav_jsb.detector.config import DetectorConfig
-from ucav_jsb.fields import NonNegative, Positive, Real, _Range
+from ucav_jsb.fields import Block, NonNegative, Positive, Real, _Range
 from ucav_jsb.fields import StrictModel as _Model
 from ucav_jsb.fields import fmt_number as _fmt
 from ucav_jsb.sim import profiles
 from ucav_jsb.surfaces import SURFACES
 
 from .plant import Atmosphere, Plant
+from .rig import Rig, check_rig_plant
 from .problems import (FILE_PATH, Problem, ScenarioError, _describe, _did_you_mean,
                        problems_from_validation_error)
 from .sensors import SensorConfig
@@ -371,6 +372,10 @@ class Scenario(_Model):
         description="JSBSim's day: temperature bias and steady wind; the onboard ISA assumes "
         "the standard day. Default: standard, calm.",
     )
+    rig: Annotated[Rig, Block] | None = Field(
+        None, description="One surface's actuator served by an external bench over UDP, in "
+        "lockstep (see the README's bench section). Default: none, every actuator simulated.",
+    )
 
     _source_path: Path | None = PrivateAttr(default=None)
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
@@ -441,7 +446,9 @@ class Scenario(_Model):
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (JSON types) that ``scenario_from_dict`` turns back into an equal
         Scenario. Provenance (source_path, base_dir) is not included: pass base_dir along."""
-        return self.model_dump(mode="json")
+        # Without a rig the key is left out, so scenario hashes (sweep case ids) stay those
+        # of files written before the block existed.
+        return self.model_dump(mode="json", exclude={"rig"} if self.rig is None else None)
 
 
 def scenario_json_schema() -> dict[str, Any]:
@@ -696,6 +703,7 @@ def scenario_from_dict(
     problems += _check_timing(data, bad)
     problems += _check_damage(data, bad)
     problems += _check_sensors(data, bad)
+    problems += check_rig_plant(data, bad)
     aircraft_problems, aircraft_dir = _check_aircraft(data, bad, base)
     problems += aircraft_problems
 

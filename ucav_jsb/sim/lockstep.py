@@ -73,6 +73,7 @@ class Flight:
     # per surface, the true servo's 1/(N C_m) [A/(N m)]: hinge moment -> holding current
     amps_per_hinge_nm: tuple[float, ...] = ()
     detector: Any = None
+    rig: dict[str, Any] | None = None  # the bench bridge's datagram counts (ucav_jsb.sim.rig)
 
 
 def load_actuators_for(aircraft_dir: Path) -> list:
@@ -151,7 +152,12 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     travel = np.array([p.travel_rad for p in act_params])
     pos0 = np.array(af.surface_positions_rad())
     hinge0 = np.array(af.hinge_moments_nm())
-    bank = ActuatorBank(act_params, dt, initial_position_rad=pos0, initial_hinge_nm=hinge0)
+    if scenario.rig is None:
+        bank = ActuatorBank(act_params, dt, initial_position_rad=pos0, initial_hinge_nm=hinge0)
+    else:  # one surface's actuator is an external bench; its START failing is a setup failure
+        from .rig import RigActuators
+
+        bank = RigActuators(scenario.rig, act_params, dt, pos0, hinge0)
     af.use_external_actuators(True)
     af.set_turbulence(scenario.turbulence, seed=scenario.seed)
     sensor_cfg = scenario.sensors
@@ -265,6 +271,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
         error, error_time = str(exc), exc.time_s
     except Exception as exc:  # keep the history whatever went wrong in flight
         error, error_time = f"{type(exc).__name__}: {exc}", k * dt
+    rig_counts = bank.close() if scenario.rig is not None else None
     if progress is not None:
         progress(n_steps, n_steps)
     idx, scale = raw_index_and_scale(with_det)
@@ -276,7 +283,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
         error_time_s=error_time, sim_time_s=(k * dt if error is None else (error_time or 0.0)),
         wall_time_s=wall, events=events, trim=trim_d,
         amps_per_hinge_nm=tuple(1.0 / (p.gear_ratio * p.motor.cm_nm_per_a) for p in act_params),
-        detector=detector)
+        detector=detector, rig=rig_counts)
 
 
 @njit(cache=True, nogil=True)
