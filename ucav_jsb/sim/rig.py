@@ -85,6 +85,7 @@ class RigActuators:
         # the record.
         self._session = time.monotonic_ns() & 0xFFFFFFFF
         self._k = 0
+        self._started = False
         self._buf = bytearray(wire.REPLY.size + 64)  # room to see an oversized datagram
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -96,13 +97,14 @@ class RigActuators:
                 float(hinge0[self._j]), self.dt_s))
             cur, pos = self._await(wire.START_REPLY, 0, 0.0,
                                    max(START_TIMEOUT_S, rig.timeout_s))
-        except OSError as exc:
+        except OSError as exc:  # the host does not resolve, no route, ...
             self._sock.close()
             raise RigError(f"rig bench {self.counts['bench']}: cannot start: {exc}", 0.0) \
                 from exc
         except RigError:
             self._sock.close()
             raise
+        self._started = True
         self._set(pos, cur)
 
     def _set(self, bench_pos: float, bench_cur: float) -> None:
@@ -131,9 +133,13 @@ class RigActuators:
         self.counts["steps"] = k + 1
 
     def _lost(self, t: float, exc: OSError) -> str:
-        what = ("the bench went away (its port is closed)"
-                if isinstance(exc, ConnectionRefusedError) else f"link error: {exc}")
-        return f"rig bench {self.counts['bench']}: {what} at t = {t:.3f} s"
+        bench = self.counts["bench"]
+        if not isinstance(exc, ConnectionRefusedError):
+            return f"rig bench {bench}: link error at t = {t:.3f} s: {exc}"
+        if self._started:
+            return f"rig bench {bench}: the bench went away (its port closed) at t = {t:.3f} s"
+        return (f"rig bench {bench}: nothing listens there (connection refused); start "
+                f"`ucav-jsb rig-emulator` or the bench first")
 
     def _await(self, kind: int, seq: int, t: float, timeout_s: float) -> tuple[float, float]:
         """(current_a, position_rad) of the valid reply to request ``seq``; drops and counts
@@ -174,7 +180,7 @@ class RigActuators:
 
     def _late(self, t: float, timeout_s: float) -> str:
         return (f"rig bench {self.counts['bench']}: no reply within {timeout_s:g} s to the "
-                f"step at t = {t:.3f} s" if self._k or t else
+                f"step at t = {t:.3f} s" if self._started else
                 f"rig bench {self.counts['bench']}: no reply to START within {timeout_s:g} s "
                 f"(is `ucav-jsb rig-emulator` or the bench running there?)")
 
