@@ -83,8 +83,8 @@ def _provenance(scenario: Scenario) -> dict[str, Any]:
 
 def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: bool = True,
              progress: progress_mod.ProgressArg = False,
-             on_sample: Callable[[Any, dict[str, np.ndarray] | None], None] | None = None
-             ) -> RunResult:
+             on_sample: Callable[[Any, dict[str, np.ndarray] | None], None] | None = None,
+             step_hook: Callable[[Any], bool] | None = None) -> RunResult:
     """Fly a scenario (a Scenario, a YAML path or a mapping) with its detector, and score the
     detector against the truth.
 
@@ -93,7 +93,9 @@ def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: b
     ``ScenarioError``. ``detector=False`` flies without one (as ``detector: {method: none}``).
     ``progress``: True for a bar on stderr, or a callable(done_steps, total_steps).
     ``on_sample(sample, detector_outputs)`` is called for every sensor sample (reused buffers:
-    copy what you keep), FMPy's step callback."""
+    copy what you keep), FMPy's step callback. ``step_hook(control)`` runs between steps
+    (``ucav_jsb.sim.stepcontrol.StepControl``; the live mode paces and commands through it);
+    damage it applies is scored like the scheduled events."""
     from ucav_jsb.results.columns import column_names
     from ucav_jsb.results.scoring import score_flight
     from ucav_jsb.sim.lockstep import RunFailure, fly
@@ -103,7 +105,8 @@ def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: b
     factory = _detector_factory(sc) if detector else None
     callback, close = progress_mod.resolve(progress, f"flying {name}")
     try:
-        flight = fly(sc, factory, progress=callback, on_sample=on_sample)
+        flight = fly(sc, factory, progress=callback, on_sample=on_sample,
+                     step_hook=step_hook)
     except RunFailure as exc:
         cols = column_names(factory is not None)
         empty = pd.DataFrame({c: pd.Series(dtype="float64") for c in cols}).set_index("time_s")
@@ -129,7 +132,12 @@ def simulate(scenario: Scenario | str | Path | Mapping[str, Any], *, detector: b
                          for s, k in zip(SURFACES, flight.amps_per_hinge_nm)}
         scheduled = [{"surface": e.surface, "at_s": e.at_s, "failure_rate": e.failure_rate}
                      for e in sc.damage_schedule()]
-        summary.update(score_flight(scheduled, flight.detector.det.outputs,
+        # The flown events in the order they were applied (live ones among them), then the
+        # scheduled ones the record never reached; the flown scheduled ones are a prefix of
+        # the schedule, so a run without live events scores exactly the schedule.
+        n_flown = sum(1 for e in flight.events if "source" not in e)
+        summary.update(score_flight([*flight.events, *scheduled[n_flown:]],
+                                    flight.detector.det.outputs,
                                     flight.detector.settings.grade_step, t, truth_current))
         summary["detector"] = flight.detector.settings.model_dump(mode="json")
     summary.update(_provenance(sc))

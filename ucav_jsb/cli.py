@@ -71,6 +71,27 @@ def schema() -> None:
 EXIT_RUN_FAILED = 1
 
 
+def _echo_events(summary: dict) -> None:
+    """A run's events with their outcomes, then its regrades and false alarms."""
+    for ev in summary.get("events") or []:
+        extra = ""
+        if "outcome" in ev:
+            dt = ev.get("detection_time_s")
+            extra = (f" -> {ev['outcome']}, grade {ev.get('detected_grade')}"
+                     + (f" in {dt:.2f} s" if dt is not None else "")
+                     + (f", {ev['regrades']} regrade(s)" if ev.get("regrades") else ""))
+        src = f" ({ev['source']})" if "source" in ev else ""
+        click.echo(f"  {ev['at_s']:.2f} s {ev['surface']} failure {ev['failure_rate']:.2f}"
+                   f"{src}{extra}")
+    fas = summary.get("false_alarms")
+    if fas is not None:
+        regrades = summary.get("regrades", 0)
+        click.echo(f"  {regrades} regrade{'s' if regrades != 1 else ''}, "
+                   f"{len(fas)} false alarm{'s' if len(fas) != 1 else ''}"
+                   + "".join(f"; {fa['surface']} grade {fa['grade']} at {fa['time_s']:.2f} s"
+                             for fa in fas[:5]) + ("; ..." if len(fas) > 5 else ""))
+
+
 @main.command()
 @click.argument("file", metavar="FILE", type=click.Path(path_type=Path))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(path_type=Path),
@@ -102,26 +123,80 @@ def run(file: Path, out_dir: Path, overwrite: bool, no_plots: bool, fmt: str | N
     if len(res.timeseries):
         click.echo(f"{res.scenario_name}: {res.sim_time_s:.1f} s simulated in "
                    f"{res.wall_time_s:.1f} s (x{res.realtime_factor:.0f} real time)")
-    for ev in res.summary.get("events") or []:
-        extra = ""
-        if "outcome" in ev:
-            dt = ev.get("detection_time_s")
-            extra = (f" -> {ev['outcome']}, grade {ev.get('detected_grade')}"
-                     + (f" in {dt:.2f} s" if dt is not None else "")
-                     + (f", {ev['regrades']} regrade(s)" if ev.get("regrades") else ""))
-        click.echo(f"  {ev['at_s']:.2f} s {ev['surface']} failure {ev['failure_rate']:.2f}"
-                   f"{extra}")
-    fas = res.summary.get("false_alarms")
-    if fas is not None:
-        regrades = res.summary.get("regrades", 0)
-        click.echo(f"  {regrades} regrade{'s' if regrades != 1 else ''}, "
-                   f"{len(fas)} false alarm{'s' if len(fas) != 1 else ''}"
-                   + "".join(f"; {fa['surface']} grade {fa['grade']} at {fa['time_s']:.2f} s"
-                             for fa in fas[:5]) + ("; ..." if len(fas) > 5 else ""))
+    _echo_events(res.summary)
     if not res.completed:
         where = ("the record up to then is in " if len(res.timeseries)
                  else "no time history; the summary is in ")
         click.echo(f"{file}: run failed: {res.error} ({where}{out_dir})", err=True)
+        raise SystemExit(EXIT_RUN_FAILED)
+
+
+@main.command()
+@click.argument("file", metavar="SCENARIO", type=click.Path(path_type=Path))
+@click.option("-o", "--output", "out_dir", type=click.Path(path_type=Path), default=None,
+              help="Folder for the outputs `run` writes (default: live-<scenario name>).")
+@click.option("--overwrite", is_flag=True, help="Replace the contents of a non-empty folder.")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Address the control API and panel listen on.")
+@click.option("--port", type=click.IntRange(0, 65535), default=8050, show_default=True,
+              help="Port (0: any free one).")
+@click.option("--speed", type=click.FloatRange(0.0, 1000.0, min_open=True), default=1.0,
+              show_default=True, help="Simulated seconds per wall-clock second.")
+@click.option("--duration", "duration_s", type=click.FloatRange(0.0, 3600.0, min_open=True),
+              default=None, help="Simulated seconds to fly (default: the scenario's).")
+@click.option("--no-browser", is_flag=True, help="Do not open the panel in a browser.")
+@click.option("--no-plots", is_flag=True, help="Skip the PNG figures.")
+def live(file: Path, out_dir: Path | None, overwrite: bool, host: str, port: int, speed: float,
+         duration_s: float | None, no_browser: bool, no_plots: bool) -> None:
+    """Fly SCENARIO in real time (x --speed), watched and hit from the browser panel; on
+    Ctrl-C, the panel's Stop or the end, write the outputs of `run` into a folder."""
+    from ucav_jsb.api import load_scenario
+    from ucav_jsb.config.problems import ScenarioError
+    from ucav_jsb.live import LiveSession, serve
+    from ucav_jsb.results.files import OutputError, prepare_dir
+
+    try:
+        scenario = load_scenario(file)
+        session = LiveSession(scenario, speed=speed, duration_s=duration_s)
+    except ScenarioError as exc:
+        _fail(file, exc.problems)
+    out_dir = out_dir or Path(f"live-{session.scenario.name or file.stem}")
+    try:
+        prepare_dir(out_dir, overwrite)
+    except OutputError as exc:
+        click.echo(f"{out_dir}: {exc}", err=True)
+        raise SystemExit(EXIT_BAD_INPUT) from None
+    try:
+        server = serve(session, host, port)
+    except OSError as exc:
+        click.echo(f"cannot listen on {host}:{port}: {exc}", err=True)
+        raise SystemExit(EXIT_BAD_INPUT) from None
+    session.start()
+    click.echo(f"panel and API at {server.url} (Ctrl-C to stop)")
+    if not no_browser:
+        import webbrowser
+
+        webbrowser.open(server.url)
+    try:
+        while (res := session.wait(0.2)) is None:
+            pass
+    except KeyboardInterrupt:
+        click.echo("stopping", err=True)
+        session.stop()
+        res = session.wait()
+    finally:
+        server.close()
+    paths = res.save(out_dir, overwrite=True, format=session.scenario.output.format,
+                     plots=not no_plots)
+    for path in paths.values():
+        click.echo(f"wrote {path}")
+    pacing = res.summary["live"]["pacing"]
+    click.echo(f"{res.scenario_name}: {res.sim_time_s:.1f} s flown live at x{speed:g}; pacing "
+               f"lag p99 {pacing['lag_p99_ms'] or 0:.2f} ms, {pacing['slips']} slip(s)")
+    _echo_events(res.summary)
+    if not res.completed:
+        click.echo(f"{file}: run failed: {res.error} (the record up to then is in {out_dir})",
+                   err=True)
         raise SystemExit(EXIT_RUN_FAILED)
 
 

@@ -39,6 +39,7 @@ from ucav_jsb.config.plant import Plant, surface_values
 from .actuator import ActuatorBank, load_actuator_params
 from .airframe import Airframe, AirframeError
 from .sensors import Sample, SensorSuite
+from .stepcontrol import StepControl, apply_damage
 
 # Envelope the run must stay in; outside it the result is not physics we trust.
 ENVELOPE = {"altitude_m": (0.0, 20000.0), "airspeed_mps": (40.0, 400.0),
@@ -121,15 +122,20 @@ def _setpoint_arrays(scenario: Scenario, trim_theta_deg: float, t: np.ndarray
 
 def fly(scenario: Scenario, detector_factory: Callable | None = None,
         progress: Callable[[int, int], None] | None = None,
-        on_sample: Callable[[Sample, dict[str, np.ndarray] | None], None] | None = None
-        ) -> Flight:
+        on_sample: Callable[[Sample, dict[str, np.ndarray] | None], None] | None = None,
+        step_hook: Callable[[StepControl], bool] | None = None) -> Flight:
     """Fly a scenario. Never raises for in-flight failures: the result says completed=False
     and keeps the history up to the failure. Setup failures (trim) raise RunFailure.
 
     ``detector_factory(scenario, sensor_config, dt_s)`` builds the object whose
     ``update(sample)`` consumes each sensor sample; ``on_sample(sample, detector_outputs)`` is
     called after it with the same (reused) sample, for a caller that watches the flight.
-    ``progress(done_steps, total_steps)`` is called about 200 times."""
+    ``progress(done_steps, total_steps)`` is called about 200 times.
+
+    ``step_hook(control)`` is called between every two steps, after the record and before
+    the next setpoints, damage and actuator step (see ``StepControl``): it may pace, change
+    setpoints, damage surfaces, and end the flight early by returning True (a completed
+    flight that is shorter). Without one the loop does exactly what it did before."""
     wall0 = time.perf_counter()
     dt = scenario.dt_s
     n_steps = scenario.n_steps
@@ -205,6 +211,9 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     run = af.run
     read_fs = af.flight_state
     progress_every = max(1, n_steps // 200)
+    ctl = None if step_hook is None else StepControl(
+        af, dt, n_steps, stride, cmd, bank, fstate, failure_true, events,
+        (pitch_sp, roll_sp, head_sp))
     k = 0
     try:
         for k in range(n_steps + 1):
@@ -240,6 +249,14 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                     raise RunFailure(f"the flight state became NaN at t = {k * dt:.3f} s",
                                      k * dt)
                 _check_envelope(fs, k * dt)
+            if ctl is not None:
+                ctl.k = k
+                ctl.detector_outputs = det_out
+                if sample is not None:
+                    ctl.sample_current_a = sample_cur
+                    ctl.sample_position_rad = sample_pos
+                if step_hook(ctl):
+                    break
             if k == n_steps:
                 break
             # 1. setpoints, damage
@@ -247,11 +264,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                 set_sp(pitch_sp[k], roll_sp[k], head_sp[k], speed_sp[k])
             while k >= next_dmg_k:
                 ev = damage[next_dmg][1]
-                j = SURFACES.index(ev.surface)
-                af.set_effectiveness(ev.surface, 1.0 - ev.failure_rate)
-                failure_true[j] = ev.failure_rate
-                events.append({"surface": ev.surface, "at_s": ev.at_s,
-                               "failure_rate": ev.failure_rate})
+                apply_damage(af, failure_true, events, ev.surface, ev.failure_rate, ev.at_s)
                 next_dmg += 1
                 next_dmg_k = damage[next_dmg][0] if next_dmg < len(damage) else n_steps + 1
             # 2. actuators
