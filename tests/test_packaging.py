@@ -35,6 +35,7 @@ DATA_FILES = [
     "ucav_jsb/aircraft_data/ucav/Engines/ucav_turbojet.xml",
     "ucav_jsb/aircraft_data/ucav/Engines/ucav_nozzle.xml",
     "ucav_jsb/aircraft_data/ucav/README.md",
+    "ucav_jsb/live/panel.html",
 ]
 
 

@@ -1,0 +1,57 @@
+"""The panel in a real headless Chromium (Debian's, driven by Playwright's Python client with
+no browser download): load it, hit the left elevator with its controls, see the detector's
+grade appear, keep a screenshot. CI installs /usr/bin/chromium (.ci/run); only a machine
+truly without it skips."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from live_helpers import LIVE_SHORT, live_flight
+
+CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium"
+                                        if Path("/usr/bin/chromium").exists() else None)
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync"]
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium binary on this machine")
+
+
+def test_panel_hit_shows_the_grade(tmp_path) -> None:
+    from playwright.sync_api import expect, sync_playwright
+
+    with live_flight({**LIVE_SHORT, "duration_s": 30.0}, speed=2.0) as (session, url), \
+            sync_playwright() as pw:
+        # a fresh profile in the test's folder: nothing from (or left for) other runs
+        browser = pw.chromium.launch_persistent_context(
+            str(tmp_path / "profile"), executable_path=CHROMIUM, headless=True,
+            args=CHROMIUM_ARGS, viewport={"width": 1400, "height": 1600})
+        try:
+            page = browser.new_page()
+            page.goto(url)
+            expect(page.locator("#status")).to_have_text("flying", timeout=30_000)
+            page.select_option("#dmg-surface", "elevator_left")
+            page.fill("#dmg-rate", "0.4")
+            page.click("#dmg-apply")
+            expect(page.locator("#msg")).to_contain_text("damage applied at t =")
+            expect(page.locator("#events tbody tr").first).to_contain_text("live")
+            expect(page.locator("#grade-elevator_left")).to_have_text("0.4", timeout=60_000)
+            # the event log carries the detection time once graded
+            expect(page.locator("#events tbody tr").first.locator("td").nth(4)).to_have_text(
+                "0.4")
+            # a bad rate is refused with the validator's words, the flight goes on
+            page.fill("#dmg-rate", "1.5")
+            page.click("#dmg-apply")
+            expect(page.locator("#msg")).to_contain_text("must be between 0 and 1")
+            shot = tmp_path / "panel.png"
+            page.screenshot(path=str(shot), full_page=True)
+        finally:
+            browser.close()
+    assert shot.stat().st_size > 10_000
+    events = session.wait(60.0).summary["events"]
+    assert [(e["surface"], e["source"], e["detected_grade"]) for e in events] == [
+        ("elevator_left", "live", 0.4)]
