@@ -94,6 +94,50 @@ def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
 
 
 @njit(cache=True, nogil=True)
+def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, delta, flow, ch,
+               meta, par, order4):
+    """Steps 1-3 for surface i, shared by every method: the onboard model's healthy hinge
+    current and the inertial current, through identical low-passes on the measured current
+    (st[_FI1]), the model hinge moment and the deflection (st[_FD1], rate st[_FD2]).
+    Returns (i_hinge, i_inertia)."""
+    ad00, ad01, ad10, ad11, bd0, bd1 = par[0], par[1], par[2], par[3], par[4], par[5]
+    sdt = par[15]
+    if sample_index == 0:
+        # start the filters settled on the first sample, not from zero (a zero start
+        # makes a huge, meaningless transient of the ratio)
+        st[_FI1, i] = cur_i
+        st[_FD1, i] = pos_i
+        st[_PI1, i] = cur_i
+        st[_PD1, i] = pos_i
+    d_deg = pos_i * 57.29577951308232
+    flow_deg = beta_deg if meta[2, i] == 1.0 else alpha_deg
+    h_model = qbar * meta[3, i] * _lookup(i, d_deg, flow_deg, delta, flow,
+                                          int(meta[0, i]), int(meta[1, i]), ch)
+    if sample_index == 0:
+        st[_FH1, i] = h_model
+        st[_PH1, i] = h_model
+    cm = meta[4, i]
+    gear = meta[5, i]
+    jeq = meta[6, i]
+    # identical filters on the three signals (exact ZOH of w^2/(s^2 + 2 zeta w s + w^2),
+    # once or twice in cascade)
+    u_i, u_h, u_d = cur_i, h_model, pos_i
+    if order4:
+        u_i = _section(st, _PI1, i, u_i, ad00, ad01, ad10, ad11, bd0, bd1)[0]
+        u_h = _section(st, _PH1, i, u_h, ad00, ad01, ad10, ad11, bd0, bd1)[0]
+        u_d = _section(st, _PD1, i, u_d, ad00, ad01, ad10, ad11, bd0, bd1)[0]
+    _section(st, _FI1, i, u_i, ad00, ad01, ad10, ad11, bd0, bd1)
+    _section(st, _FH1, i, u_h, ad00, ad01, ad10, ad11, bd0, bd1)
+    y1, y2, x2 = _section(st, _FD1, i, u_d, ad00, ad01, ad10, ad11, bd0, bd1)
+    # filtered delta'': the mean over the step of the filter's second derivative. The
+    # state form w^2 (u - y) - 2 zeta w y' would difference the held input against its
+    # own lagged filter, which turns the half-sample lag of the hold into a ~12 % error
+    # of delta'' at 1 ms and 0.7 Hz (amplified by w^2).
+    dd = (y2 - x2) / sdt
+    return st[_FH1, i] / (gear * cm), jeq * gear * dd / cm
+
+
+@njit(cache=True, nogil=True)
 def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs,
                    delta, flow, ch, meta, par):
     """One sample for every surface; arguments are packed because each array argument
@@ -101,7 +145,6 @@ def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs,
     min_current, block, n_window_blocks, max_change, step, hysteresis, sample_dt,
     filter_order. `meta`
     rows: n_delta, n_flow, flow_is_beta, S*c, C_m, N, J_eq. Returns the new event count."""
-    ad00, ad01, ad10, ad11, bd0, bd1 = par[0], par[1], par[2], par[3], par[4], par[5]
     lam = par[8]
     min_cur = par[9]
     block = int(par[10])
@@ -118,40 +161,8 @@ def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs,
     n_s = cur.shape[0]
     end_of_block = (sample_index + 1) % block == 0
     for i in range(n_s):
-        if sample_index == 0:
-            # start the filters settled on the first sample, not from zero (a zero start
-            # makes a huge, meaningless transient of the ratio)
-            st[_FI1, i] = cur[i]
-            st[_FD1, i] = pos[i]
-            st[_PI1, i] = cur[i]
-            st[_PD1, i] = pos[i]
-        d_deg = pos[i] * 57.29577951308232
-        flow_deg = beta_deg if meta[2, i] == 1.0 else alpha_deg
-        h_model = qbar * meta[3, i] * _lookup(i, d_deg, flow_deg, delta, flow,
-                                              int(meta[0, i]), int(meta[1, i]), ch)
-        if sample_index == 0:
-            st[_FH1, i] = h_model
-            st[_PH1, i] = h_model
-        cm = meta[4, i]
-        gear = meta[5, i]
-        jeq = meta[6, i]
-        # identical filters on the three signals (exact ZOH of w^2/(s^2 + 2 zeta w s + w^2),
-        # once or twice in cascade)
-        u_i, u_h, u_d = cur[i], h_model, pos[i]
-        if order4:
-            u_i = _section(st, _PI1, i, u_i, ad00, ad01, ad10, ad11, bd0, bd1)[0]
-            u_h = _section(st, _PH1, i, u_h, ad00, ad01, ad10, ad11, bd0, bd1)[0]
-            u_d = _section(st, _PD1, i, u_d, ad00, ad01, ad10, ad11, bd0, bd1)[0]
-        _section(st, _FI1, i, u_i, ad00, ad01, ad10, ad11, bd0, bd1)
-        _section(st, _FH1, i, u_h, ad00, ad01, ad10, ad11, bd0, bd1)
-        y1, y2, x2 = _section(st, _FD1, i, u_d, ad00, ad01, ad10, ad11, bd0, bd1)
-        # filtered delta'': the mean over the step of the filter's second derivative. The
-        # state form w^2 (u - y) - 2 zeta w y' would difference the held input against its
-        # own lagged filter, which turns the half-sample lag of the hold into a ~12 % error
-        # of delta'' at 1 ms and 0.7 Hz (amplified by w^2).
-        dd = (y2 - x2) / sdt
-        i_hinge = st[_FH1, i] / (gear * cm)
-        i_inertia = jeq * gear * dd / cm
+        i_hinge, i_inertia = _front_end(st, i, sample_index, cur[i], pos[i], qbar, alpha_deg,
+                                        beta_deg, delta, flow, ch, meta, par, order4)
         i_model = i_hinge + i_inertia
         # damage scales the hinge load, not the rotor's inertia: regress the measured current
         # net of the inertial part on the healthy hinge current
