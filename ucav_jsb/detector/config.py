@@ -15,7 +15,7 @@ from pydantic import Field
 
 from ucav_jsb.fields import Block, Integer, Quantity, StrictModel, _Range
 
-METHODS = ("paper", "none")
+METHODS = ("paper", "robust", "none")
 
 _ModelScale = Annotated[Quantity, _Range(0.2, 5.0)]
 
@@ -32,11 +32,67 @@ class ModelError(StrictModel):
     )
 
 
+class RobustConfig(StrictModel):
+    """Settings of `method: robust` (ignored by `paper`): in-flight calibration of each
+    surface's healthy current ratio, a CUSUM change test, a noise-sized acceptance test and
+    saturation gating (README, "The detector")."""
+
+    calibration_s: Annotated[Quantity, _Range(0.1, 60.0, unit="s")] = Field(
+        1.0, description="Observable flight time that learns each surface's healthy ratio "
+        "k_cal = measured / model current before any diagnosis [s], 0.1 to 60."
+    )
+    calibration_tau_s: Annotated[Quantity, _Range(0.5, 1000.0, unit="s")] = Field(
+        10.0, description="Memory with which k_cal keeps tracking a quiet, undamaged surface "
+        "after calibration [s], 0.5 to 1000."
+    )
+    calibration_drift: Annotated[Quantity, _Range(0.0, 0.5)] = Field(
+        0.03, description="Largest relative drift of k_cal from its first calibrated value "
+        "(so a slow degradation is not swallowed) [-], 0 to 0.5."
+    )
+    calibration_bound: Annotated[Quantity, _Range(0.0, 0.9)] = Field(
+        0.3, description="k_cal is clamped to 1 +- this: the largest model error believed, "
+        "and the most of a pre-calibration damage it can absorb [-], 0 to 0.9."
+    )
+    cusum_drift: Annotated[Quantity, _Range(0.0, 0.5)] = Field(
+        0.03, description="CUSUM allowance on the relative deviation of the estimate from "
+        "its reference (floor; 3 sigma of the measured deviation noise when larger) [-], "
+        "0 to 0.5."
+    )
+    cusum_threshold_s: Annotated[Quantity, _Range(0.0001, 1.0, unit="s")] = Field(
+        0.002, description="CUSUM alarm level, in deviation x seconds [s], 0.0001 to 1."
+    )
+    accept_s: Annotated[Quantity, _Range(0.005, 2.0, unit="s")] = Field(
+        0.1, description="How long the estimate must stay inside the acceptance band after a "
+        "detected change before it is graded [s], 0.005 to 2."
+    )
+    accept_band: Annotated[Quantity, _Range(0.001, 0.5)] = Field(
+        0.015, description="Half-width of the acceptance band (floor; 3 sigma of the "
+        "measured estimate noise when larger) [-], 0.001 to 0.5."
+    )
+    estimator_tau_s: Annotated[Quantity, _Range(0.001, 5.0, unit="s")] = Field(
+        0.03, description="Memory of the fast least-squares estimate [s], 0.001 to 5."
+    )
+    stop_margin_deg: Annotated[Quantity, _Range(0.0, 10.0, unit="deg")] = Field(
+        1.0, description="A surface within this of its travel stop is not diagnosed [deg], "
+        "0 to 10."
+    )
+    voltage_fraction: Annotated[Quantity, _Range(0.1, 1.0)] = Field(
+        0.9, description="A loop whose estimated voltage R_a I + C_e N delta' exceeds this "
+        "fraction of its supply is saturated and not diagnosed [-], 0.1 to 1."
+    )
+    gate_holdoff_s: Annotated[Quantity, _Range(0.0, 5.0, unit="s")] = Field(
+        0.3, description="Time a surface stays gated after leaving a stop or a voltage "
+        "saturation, while the filters forget it [s], 0 to 5."
+    )
+
+
 class DetectorConfig(StrictModel):
     """The detector's settings; every field has the paper's value (or ours) as default."""
 
     method: Literal[METHODS] = Field(  # type: ignore[valid-type]
-        "paper", description="'paper': the paper's current-ratio estimate; 'none': no detector."
+        "paper", description="'paper': the paper's current-ratio estimate; 'robust': the same "
+        "estimate against an in-flight calibration, with a change test and saturation "
+        "gating; 'none': no detector."
     )
     window_s: Annotated[Quantity, _Range(0.01, 10.0, unit="s")] = Field(
         0.4, description="Length of each of the two consecutive stability windows [s]."
@@ -67,6 +123,11 @@ class DetectorConfig(StrictModel):
     )
     block_samples: Annotated[Integer, _Range(1, 1000)] = Field(
         10, description="Stability is checked every this many samples [-]."
+    )
+    robust: Annotated[RobustConfig, Block] = Field(
+        default_factory=RobustConfig,  # type: ignore[arg-type]
+        description="Settings of method 'robust' (window_s, max_change, block_samples and "
+        "estimator_tau_s are the paper's and do not apply to it).",
     )
     model_error: Annotated[ModelError, Block] = Field(
         default_factory=ModelError,  # type: ignore[arg-type]

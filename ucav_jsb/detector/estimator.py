@@ -285,6 +285,18 @@ class FailureDetector:
                                [m.cm_nm_per_a for m in model.motors],
                                [m.gear_ratio for m in model.motors],
                                [m.j_eq_kgm2 for m in model.motors]], dtype=np.float64)
+        self._robust = config.method == "robust"
+        if self._robust:
+            from .robust import N_STATE, robust_parameters, robust_step
+
+            self._st = np.zeros((N_STATE, n_surfaces))
+            self._par = robust_parameters(config, self._par, self.sample_dt_s)
+            design = np.array([[m.travel_rad for m in model.motors],
+                               [m.supply_v for m in model.motors],
+                               [m.ra_ohm for m in model.motors],
+                               [m.ce_v_s_per_rad for m in model.motors]])
+            self._meta = np.vstack([self._meta, design])
+            self._step = robust_step
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3]}
 
@@ -299,10 +311,16 @@ class FailureDetector:
             grown = np.zeros((max(2 * self._events.shape[0], need), 4))
             grown[:self._n_events] = self._events[:self._n_events]
             self._events = grown
-        self._n_events = _detector_step(
-            self._st, self._ring, self._out, self._events, self._n_events, self._k,
-            current_a, position_rad, flight_state, m.delta_deg, m.flow_deg, m.ch, self._meta,
-            self._par)
+        if self._robust:
+            self._n_events = self._step(
+                self._st, self._out, self._events, self._n_events, self._k, current_a,
+                position_rad, flight_state, m.delta_deg, m.flow_deg, m.ch, self._meta,
+                self._par)
+        else:
+            self._n_events = _detector_step(
+                self._st, self._ring, self._out, self._events, self._n_events, self._k,
+                current_a, position_rad, flight_state, m.delta_deg, m.flow_deg, m.ch,
+                self._meta, self._par)
         self._k += 1
         return self.view
 

@@ -8,6 +8,7 @@ could run on the aircraft with only its sensors.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +26,10 @@ class NominalMotor:
     cm_nm_per_a: float
     gear_ratio: float
     j_eq_kgm2: float  # motor-side inertia, motor + surface/N^2
+    travel_rad: float  # design travel stop, either side of zero
+    supply_v: float  # the servo's supply: the largest voltage its loop can command
+    ra_ohm: float  # design armature resistance
+    ce_v_s_per_rad: float  # design back-EMF constant
 
 
 @dataclass(frozen=True)
@@ -75,11 +80,15 @@ def read_nominal_motors(path: Path, motor_scale: float = 1.0) -> tuple[NominalMo
         motor = d.get("motor", {})
         cm = float(motor.get("cm_nm_per_a", 4.6582)) * motor_scale
         jm = float(motor.get("jm_kgm2", 0.0059))
+        ra = float(motor.get("ra_ohm", 13.0))
+        ce = float(motor.get("ce_v_s_per_rad", 4.6582))
         out = []
         for s in SURFACES:
             sd = d["surfaces"][s]
             n = float(sd["gear_ratio"])
-            out.append(NominalMotor(cm, n, jm + float(sd["surface_inertia_kgm2"]) / n**2))
+            out.append(NominalMotor(cm, n, jm + float(sd["surface_inertia_kgm2"]) / n**2,
+                                    math.radians(float(sd["travel_deg"])),
+                                    float(sd["supply_v"]), ra, ce))
     except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
         raise AircraftError(f"cannot read the nominal actuators from {path}: {exc}") from exc
     return tuple(out)

@@ -1,0 +1,185 @@
+"""`method: robust`: the paper's current ratio, read against an in-flight calibration.
+
+The paper's estimate f = 1 - I_meas/I_model reads every onboard-model error as damage: a hinge
+table 10 % off grades a healthy surface 0.1. A model error is constant in time; a hit is a
+step. So, per surface, on the same front end as the paper (model current, identical filters,
+exponentially weighted least squares of the measured on the healthy hinge current, here with
+a shorter memory):
+
+1. Gating. No diagnosis while the measured deflection is within stop_margin_deg of the design
+   travel stop, or while the loop's estimated voltage R_a I + C_e N delta' (design constants,
+   filtered current and rate) exceeds voltage_fraction of the supply: on a stop or with the
+   voltage saturated the current no longer carries the hinge moment. After a gate the surface
+   stays gated for gate_holdoff_s, while the filters and the estimate forget it. A gated or
+   lightly loaded surface reports observable = 0 and its CUSUM and acceptance restart.
+2. Calibration. Over the first calibration_s of observable flight, k_cal = sum(y I_h) /
+   sum(I_h^2) (the whole window, no forgetting), clamped to 1 +- calibration_bound. This
+   absorbs any multiplicative error of the hinge table or the torque constant. A surface
+   damaged before its calibration ends is calibrated on the damaged ratio: a damage up to the
+   bound reads healthy, a larger one reads f = 1 - (1 - f_true)/(1 - bound). Observable = 0
+   until the calibration is done: "not yet known" is not "healthy".
+3. Change test. f = 1 - k/k_cal; d = f - f_ref, f_ref being the last accepted value (0 at
+   first). A two-sided CUSUM g = max(0, g + (|d| - nu) dt) with nu the larger of cusum_drift
+   and 3 sigma of d (sigma measured while no change is flagged) alarms at cusum_threshold_s.
+   While the CUSUM is quiet and the surface has no grade, k_cal keeps tracking the estimate
+   with memory calibration_tau_s (model errors that vary slowly with flight condition), but
+   never more than calibration_drift from its first value: a slow degradation is followed at
+   most that far, then read as damage. The alarm freezes k_cal.
+4. Acceptance. After an alarm, the estimate must stay within +-band of where it entered the
+   band for accept_s (band: the larger of accept_band and 3 sigma of d); the mean over that
+   stretch is the accepted value. It is graded as the paper's (nearest grade_step, moving
+   only beyond half a step plus the hysteresis), becomes f_ref, and the CUSUM re-arms.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .estimator import _FD2, _FI1, _front_end
+from .isa import isa_density
+
+# State rows after the front end's (0..21, shared layout with the paper's kernel)
+(_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ANCH, _ANCT,
+ _ASUM, _ACNT, _GRADE, _FREF, _HOLD) = range(22, 41)
+N_STATE = 41
+_CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
+
+# Indices of the robust settings appended to the paper's parameter vector
+(P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
+ P_VFRAC, P_HOLD, P_LAM_VAR) = range(17, 30)
+# Rows of the design data appended to the paper's meta block
+M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
+
+# Memory of the deviation-noise estimate: long against a hit's settling, short against a
+# flight's changes of condition.
+NOISE_TAU_S = 0.5
+
+
+def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
+    """The paper's parameter vector with the robust settings appended (P_* order)."""
+    r = cfg.robust
+    return np.concatenate([base, [
+        math.exp(-sample_dt_s / r.estimator_tau_s), r.calibration_s,
+        math.exp(-sample_dt_s / r.calibration_tau_s), r.calibration_drift,
+        r.calibration_bound, r.cusum_drift, r.cusum_threshold_s, r.accept_s, r.accept_band,
+        math.radians(r.stop_margin_deg), r.voltage_fraction,
+        round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S)]])
+
+
+@njit(cache=True, nogil=True)
+def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, delta, flow, ch,
+                meta, par):
+    """One sample for every surface (argument layout as the paper's kernel, without its
+    window ring). Returns the new event count."""
+    min_cur = par[9]
+    step = par[13]
+    hyst = par[14]
+    sdt = par[15]
+    order4 = par[16] == 4.0
+    lam = par[P_LAM]
+    rho = isa_density(fs[0])
+    qbar = 0.5 * rho * fs[1] * fs[1]
+    alpha_deg = fs[2] * 57.29577951308232
+    beta_deg = fs[3] * 57.29577951308232
+    for i in range(cur.shape[0]):
+        i_hinge, i_inertia = _front_end(st, i, sample_index, cur[i], pos[i], qbar, alpha_deg,
+                                        beta_deg, delta, flow, ch, meta, par, order4)
+        out[0, i] = i_hinge + i_inertia
+        y = st[_FI1, i] - i_inertia
+        sxy = lam * st[_SXY, i] + y * i_hinge
+        sxx = lam * st[_SXX, i] + i_hinge * i_hinge
+        sw = lam * st[_SW, i] + 1.0
+        st[_SXY, i] = sxy
+        st[_SXX, i] = sxx
+        st[_SW, i] = sw
+        loaded = sxx > 0.0 and math.sqrt(sxx / sw) >= min_cur
+        k_fast = sxy / sxx if sxx > 0.0 else np.nan
+
+        gear = meta[5, i]
+        u_est = meta[M_RA, i] * st[_FI1, i] + meta[M_CE, i] * gear * st[_FD2, i]
+        if (abs(pos[i]) > meta[M_TRAVEL, i] - par[P_MARGIN]
+                or abs(u_est) > par[P_VFRAC] * meta[M_SUPPLY, i]):
+            st[_HOLD, i] = par[P_HOLD] + 1.0
+        if st[_HOLD, i] > 0.0:
+            st[_HOLD, i] -= 1.0
+        observable = loaded and st[_HOLD, i] == 0.0
+        out[2, i] = st[_GRADE, i]
+        mode = st[_MODE, i]
+
+        if mode == _CALIBRATING:
+            out[1, i] = 1.0 - k_fast
+            out[3, i] = 0.0
+            if observable:
+                st[_CXY, i] += y * i_hinge
+                st[_CXX, i] += i_hinge * i_hinge
+                st[_CT, i] += sdt
+                if st[_CT, i] >= par[P_CAL_S]:
+                    b = par[P_BOUND]
+                    kc = min(max(st[_CXY, i] / st[_CXX, i], 1.0 - b), 1.0 + b)
+                    st[_KCAL, i] = kc
+                    st[_KCAL0, i] = kc
+                    st[_MODE, i] = _MONITOR
+            continue
+
+        f = 1.0 - k_fast / st[_KCAL, i]
+        out[1, i] = f
+        out[3, i] = 1.0 if observable else 0.0
+        if not observable:
+            st[_GP, i] = 0.0
+            st[_GN, i] = 0.0
+            st[_ANCT, i] = 0.0
+            continue
+        d = f - st[_FREF, i]
+        sigma = math.sqrt(st[_VAR, i])
+        nu = max(par[P_NU], 3.0 * sigma)
+        gp = max(0.0, st[_GP, i] + (d - nu) * sdt)
+        gn = max(0.0, st[_GN, i] + (-d - nu) * sdt)
+        st[_GP, i] = gp
+        st[_GN, i] = gn
+        h = par[P_H]
+        if mode == _MONITOR:
+            lv = par[P_LAM_VAR]
+            st[_VAR, i] = lv * st[_VAR, i] + (1.0 - lv) * d * d
+            if gp > h or gn > h:
+                st[_MODE, i] = _CHANGED
+                st[_ANCT, i] = 0.0
+            elif st[_GRADE, i] == 0.0 and gp < 0.5 * h and gn < 0.5 * h:
+                lc = par[P_LAM_CAL]
+                k0 = st[_KCAL0, i]
+                kc = lc * st[_KCAL, i] + (1.0 - lc) * k_fast
+                lo = k0 * (1.0 - par[P_DRIFT])
+                hi = k0 * (1.0 + par[P_DRIFT])
+                st[_KCAL, i] = min(max(kc, lo), hi)
+            continue
+
+        band = max(par[P_BAND], 3.0 * sigma)
+        if st[_ANCT, i] == 0.0 or abs(f - st[_ANCH, i]) > band:
+            st[_ANCH, i] = f
+            st[_ANCT, i] = sdt
+            st[_ASUM, i] = f
+            st[_ACNT, i] = 1.0
+        else:
+            st[_ANCT, i] += sdt
+            st[_ASUM, i] += f
+            st[_ACNT, i] += 1.0
+        if st[_ANCT, i] >= par[P_ACCEPT_S]:
+            v = st[_ASUM, i] / st[_ACNT, i]
+            g = st[_GRADE, i]
+            if abs(v - g) > 0.5 * step + hyst:
+                ng = min(max(math.floor(v / step + 0.5) * step, 0.0), 1.0)
+                if ng != g:  # room guaranteed by FailureDetector.update
+                    st[_GRADE, i] = ng
+                    out[2, i] = ng
+                    events[n_events, 0] = sample_index * sdt
+                    events[n_events, 1] = i
+                    events[n_events, 2] = v
+                    events[n_events, 3] = ng
+                    n_events += 1
+            st[_FREF, i] = v
+            st[_MODE, i] = _MONITOR
+            st[_GP, i] = 0.0
+            st[_GN, i] = 0.0
+    return n_events
