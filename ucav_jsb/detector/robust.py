@@ -20,7 +20,8 @@ a shorter memory):
    until the calibration is done: "not yet known" is not "healthy".
 3. Change test. f = 1 - k/k_cal; d = f - f_ref, f_ref being the last accepted value (0 at
    first). A two-sided CUSUM g = max(0, g + (|d| - nu) dt) with nu the larger of cusum_drift
-   and 3 sigma of d (sigma measured while no change is flagged) alarms at cusum_threshold_s.
+   and 3 sigma of d (sigma: the spread of d about its own mean, measured only while the
+   CUSUM is quiet) alarms at cusum_threshold_s.
    While the CUSUM is quiet and the surface has no grade, k_cal keeps tracking the estimate
    with memory calibration_tau_s (model errors that vary slowly with flight condition), but
    never more than calibration_drift from its first value: a slow degradation is followed at
@@ -43,8 +44,8 @@ from .isa import isa_density
 
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
 (_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ANCH, _ANCT,
- _ASUM, _ACNT, _GRADE, _FREF, _HOLD) = range(22, 41)
-N_STATE = 41
+ _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN) = range(22, 42)
+N_STATE = 42
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
@@ -141,18 +142,22 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, delta, fl
         st[_GN, i] = gn
         h = par[P_H]
         if mode == _MONITOR:
-            lv = par[P_LAM_VAR]
-            st[_VAR, i] = lv * st[_VAR, i] + (1.0 - lv) * d * d
             if gp > h or gn > h:
                 st[_MODE, i] = _CHANGED
                 st[_ANCT, i] = 0.0
-            elif st[_GRADE, i] == 0.0 and gp < 0.5 * h and gn < 0.5 * h:
-                lc = par[P_LAM_CAL]
-                k0 = st[_KCAL0, i]
-                kc = lc * st[_KCAL, i] + (1.0 - lc) * k_fast
-                lo = k0 * (1.0 - par[P_DRIFT])
-                hi = k0 * (1.0 + par[P_DRIFT])
-                st[_KCAL, i] = min(max(kc, lo), hi)
+            elif gp < 0.5 * h and gn < 0.5 * h:
+                # noise about the deviation's own mean, learnt only while the test is quiet:
+                # a rising hit, or a steady bias, must not widen the test that should see it
+                lv = par[P_LAM_VAR]
+                m = lv * st[_DMEAN, i] + (1.0 - lv) * d
+                st[_DMEAN, i] = m
+                st[_VAR, i] = lv * st[_VAR, i] + (1.0 - lv) * (d - m) * (d - m)
+                if st[_GRADE, i] == 0.0:
+                    lc = par[P_LAM_CAL]
+                    k0 = st[_KCAL0, i]
+                    kc = lc * st[_KCAL, i] + (1.0 - lc) * k_fast
+                    st[_KCAL, i] = min(max(kc, k0 * (1.0 - par[P_DRIFT])),
+                                       k0 * (1.0 + par[P_DRIFT]))
             continue
 
         band = max(par[P_BAND], 3.0 * sigma)

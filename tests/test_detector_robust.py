@@ -1,0 +1,140 @@
+"""`detector.method: robust`: each ingredient on synthetic samples (no JSBSim), then flown.
+
+Synthetic streams reuse test_detector's independent healthy current (own ISA, own table
+lookup, motor constants from the YAML); the measured current is scale * k(t) * I_healthy, the
+scale standing for a multiplicative hinge-table / torque-constant error of the onboard model.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+from test_detector import AIRCRAFT, DT, DELTA_DEG, healthy_hinge_current, flight_state
+
+import ucav_jsb
+from ucav_jsb.aircraft import read_hinge_tables
+from ucav_jsb.detector import DetectorConfig, FailureDetector, OnboardModel
+from ucav_jsb.surfaces import SURFACES
+
+ROBUST = DetectorConfig(method="robust")
+T_HIT_S = 3.0
+
+
+@pytest.fixture(scope="module")
+def ih():
+    tables = read_hinge_tables(AIRCRAFT)
+    actuators = yaml.safe_load((AIRCRAFT / "actuators.yaml").read_text())
+    return healthy_hinge_current(tables, actuators, DELTA_DEG)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return OnboardModel.from_aircraft(AIRCRAFT)
+
+
+def fly_synthetic(model, ih, k_of_t, duration_s, scale=1.0, delta_deg=DELTA_DEG,
+                  noise_a=0.002, config=ROBUST):
+    """Constant deflection and flight state; measured current scale * k(t) * I_h + noise.
+    Returns (observable per sample (n, 5), the detector's graded outputs)."""
+    det = FailureDetector(config, model, DT)
+    fs = flight_state()
+    pos = np.full(len(SURFACES), math.radians(delta_deg))
+    n = round(duration_s / DT)
+    noise = np.random.default_rng(7).normal(0.0, noise_a, (n, len(SURFACES)))
+    obs = np.empty((n, len(SURFACES)))
+    for j in range(n):
+        obs[j] = det.update(scale * k_of_t(j * DT) * ih + noise[j], pos, fs)["observable"]
+    return obs, det.outputs
+
+
+def grades(outputs, surface=0):
+    return [(round(t, 3), g) for t, i, _, g in outputs if i == surface]
+
+
+@pytest.mark.parametrize("scale", [0.8, 1.0, 1.2])
+def test_calibration_absorbs_a_multiplicative_model_error(model, ih, scale) -> None:
+    obs, healthy = fly_synthetic(model, ih, lambda t: 1.0, 6.0, scale)
+    assert healthy == []
+    assert obs[-1].all()  # calibrated and diagnosing, not silent
+    _, hit = fly_synthetic(model, ih, lambda t: 1.0 if t < T_HIT_S else 0.6, 6.0, scale)
+    for s in range(len(SURFACES)):
+        (t, g), = grades(hit, s)  # one output, right, once in place
+        assert g == pytest.approx(0.4)
+        assert 0.0 < t - T_HIT_S <= 0.35
+
+
+def test_paper_reads_the_same_model_error_as_damage(model, ih) -> None:
+    """Why calibration earns its place: 20 % model error grades a healthy surface 0.2."""
+    _, out = fly_synthetic(model, ih, lambda t: 1.0, 4.0, 0.8, config=DetectorConfig())
+    assert [g for _, _, _, g in out] == [pytest.approx(0.2)] * len(SURFACES)
+
+
+def test_not_observable_while_calibrating(model, ih) -> None:
+    obs, _ = fly_synthetic(model, ih, lambda t: 1.0, 1.5)
+    cal_n = round(ROBUST.robust.calibration_s / DT)
+    assert not obs[:cal_n - 1].any()
+    assert obs[cal_n + 1:].all()
+
+
+def test_damage_before_calibration_ends(model, ih) -> None:
+    """Documented: a hit inside the calibration window is learnt as (part of) the healthy
+    ratio; up to calibration_bound it reads healthy, beyond it the excess is reported."""
+    _, small = fly_synthetic(model, ih, lambda t: 0.8, 4.0)
+    assert small == []
+    _, big = fly_synthetic(model, ih, lambda t: 0.4, 4.0)
+    bound = ROBUST.robust.calibration_bound
+    expected = round((1.0 - 0.4 / (1.0 - bound)) * 10) / 10
+    assert [g for _, _, _, g in big] == [pytest.approx(expected)] * len(SURFACES)
+
+
+def test_slow_degradation_is_not_swallowed(model, ih) -> None:
+    """k falls 1 -> 0.6 over 20 s: calibration follows at most calibration_drift of it, so the
+    surface is graded as it degrades, ending within one step of the truth."""
+    _, out = fly_synthetic(model, ih, lambda t: 1.0 - 0.4 * min(max(t - 2.0, 0.0) / 20.0, 1.0),
+                           26.0)
+    for s in range(len(SURFACES)):
+        g = grades(out, s)
+        assert g, "a 40 % slow loss produced no output"
+        assert abs(g[-1][1] - 0.4) <= 0.1 + 1e-9
+
+
+def test_surface_on_its_stop_never_grades(model, ih) -> None:
+    travel = max(m.travel_rad for m in model.motors)
+    obs, out = fly_synthetic(model, ih, lambda t: 1.0 if t < T_HIT_S else 0.5, 6.0,
+                             delta_deg=math.degrees(travel))
+    assert out == []
+    assert not obs.any()
+
+
+def test_voltage_saturation_gates(model, ih) -> None:
+    """A current whose R_a I alone exceeds the supply: the loop is saturated, no diagnosis."""
+    m = model.motors[0]
+    big = np.full(len(SURFACES), 1.2 * m.supply_v / m.ra_ohm) / ih
+    obs, out = fly_synthetic(model, ih, lambda t: 1.0 if t < T_HIT_S else 0.9, 5.0,
+                             scale=big)
+    assert out == []
+    assert not obs.any()
+
+
+def _fig7(robust_plant: dict, damage: list) -> dict:
+    d = yaml.safe_load(open(ucav_jsb.__file__.replace("ucav_jsb/__init__.py",
+                                                      "scenarios/paper_fig7_constant.yaml")))
+    d.update(duration_s=10.0, damage=damage, detector={"method": "robust"},
+             plant=robust_plant)
+    return d
+
+
+@pytest.mark.parametrize("hinge_scale", [0.8, 1.2])
+def test_flown_hinge_error_is_absorbed(hinge_scale, tmp_path) -> None:
+    healthy = ucav_jsb.simulate(_fig7({"hinge_scale": hinge_scale}, []))
+    assert healthy.summary["detector_outputs"] == []
+    hit = ucav_jsb.simulate(_fig7({"hinge_scale": hinge_scale},
+                                  [{"at_s": 7.0, "surface": "elevator_left",
+                                    "failure_rate": 0.2}]))
+    (event,) = hit.summary["events"]
+    assert event["outcome"] == "detected"
+    assert event["detection_time_s"] < 0.35
+    assert hit.summary["false_alarms"] == []
