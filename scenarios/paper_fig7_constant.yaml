@@ -14,4 +14,4 @@ damage:
 sensors: {seed: 1}
 turbulence: none
 output: {rate_hz: 200}
-detector: {}
+detector: {method: paper}   # pinned: these reproduce the paper whatever the default
