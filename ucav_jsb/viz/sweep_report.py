@@ -138,7 +138,7 @@ _STACK = (("detected", "tab:green"), ("unstable", "tab:olive"), ("wrong_grade", 
 def fig_breakdown(key: str, rows: list[dict[str, Any]]) -> Figure:
     """Outcome shares of the flown events per value (or bin) of one key, false alarms per hour
     on the right axis: where along the key the detector starts to fail."""
-    fig, ax = _fig(8, 4)
+    fig, ax = _fig(8, 4.6)
     x = np.arange(len(rows))
     bottom = np.zeros(len(rows))
     for outcome, colour in _STACK:
@@ -157,8 +157,8 @@ def fig_breakdown(key: str, rows: list[dict[str, Any]]) -> Figure:
     ax.set_title(f"Outcomes by {key}")
     handles = ax.get_legend_handles_labels()
     h2 = ax2.get_legend_handles_labels()
-    ax.legend(handles[0] + h2[0], handles[1] + h2[1], fontsize=7, loc="upper left",
-              bbox_to_anchor=(1.08, 1.0))
+    ax.legend(handles[0] + h2[0], handles[1] + h2[1], fontsize=7, loc="upper center",
+              bbox_to_anchor=(0.5, -0.28), ncol=3)
     return fig
 
 
