@@ -1,5 +1,5 @@
 """Acceptance tests: the paper's cases, flown end to end (JSBSim airframe, actuators, sensors,
-detector), scored by ucav_jsb.metrics.
+detector), scored by ucav_jsb.results.scoring.
 
 - Fig. 7 (section 4.1, constant input): 20 % then 70 % on the left elevator, both graded
   right, stable output within 1 s ("in 0.8 seconds"), no false alarm;

@@ -1,4 +1,5 @@
-"""Tests for ucav_jsb.sensors: quantisation, noise statistics, determinism, sample clock, config.
+"""Tests for ucav_jsb.sim.sensors and ucav_jsb.config.sensors: quantisation, noise statistics,
+determinism, sample clock, config.
 
 Statistical tolerance: for N independent samples of a Gaussian, the sample standard deviation
 has a relative standard error of about 1/sqrt(2N), i.e. 0.22 % at N = 100 000. A 2 % band is

@@ -1,4 +1,5 @@
-"""Batch sweeps (`ucav_jsb.sweep`, `ucav-jsb sweep`): the cases a sweep file makes, their ids
+"""Batch sweeps (`ucav_jsb.config.sweep`, `ucav_jsb.batch`, `ucav-jsb sweep`): the cases a sweep
+file makes, their ids
 and seeds; validation like `run` (every problem named, exit 2, nothing started); results that
 do not depend on the worker count; failing and crashing cases recorded while the others finish;
 kill-and-resume that loses and duplicates nothing; atomic case files.
