@@ -119,6 +119,64 @@ def test_voltage_saturation_gates(model, ih) -> None:
     assert not obs.any()
 
 
+def fly_swept(model, tables, actuators, k_of_t, duration_s, scale=1.0, offset_a=0.0,
+              sweep_from_s=0.0, noise_a=0.002):
+    """Deflection 2 - 6 (1 - cos(2 pi 0.25 t)) deg from sweep_from_s (2 deg before; deflection
+    and rate continuous, as a flight's are, so the filters see no start transient), crossing
+    zero hinge current twice per period. Measured current
+    scale * k(t) * I_h(delta) + offset_a + the rotor's inertial current, i.e. the affine plant
+    of a hinge-moment offset (which damage does not scale) or a current-sensor offset."""
+    det = FailureDetector(ROBUST, model, DT)
+    fs = flight_state()
+    n = round(duration_s / DT)
+    noise = np.random.default_rng(11).normal(0.0, noise_a, (n, len(SURFACES)))
+    w = 2.0 * math.pi * 0.25
+    inertia = np.array([m.j_eq_kgm2 * m.gear_ratio / m.cm_nm_per_a for m in model.motors])
+    for j in range(n):
+        t = j * DT
+        ts = max(t - sweep_from_s, 0.0)
+        d_deg = 2.0 - 6.0 * (1.0 - math.cos(w * ts))
+        acc = -math.radians(6.0) * w * w * math.cos(w * ts) if t >= sweep_from_s else 0.0
+        ih = healthy_hinge_current(tables, actuators, d_deg)
+        cur = scale * k_of_t(t) * ih + offset_a + inertia * acc + noise[j]
+        det.update(cur, np.full(len(SURFACES), math.radians(d_deg)), fs)
+    return det.outputs
+
+
+@pytest.fixture(scope="module")
+def tables_actuators():
+    return (read_hinge_tables(AIRCRAFT),
+            yaml.safe_load((AIRCRAFT / "actuators.yaml").read_text()))
+
+
+@pytest.mark.parametrize("scale, offset_a", [(1.0, 0.04), (1.1, -0.04)])
+def test_calibration_absorbs_an_affine_plant(model, tables_actuators, scale, offset_a) -> None:
+    """A 40 mA offset (a 3 N m hinge offset on an aileron) on a swept surface: the ratio alone
+    would read it as a deflection-dependent damage; measured = a model + b absorbs it."""
+    tables, actuators = tables_actuators
+    assert fly_swept(model, tables, actuators, lambda t: 1.0, 8.0, scale, offset_a) == []
+    hit = fly_swept(model, tables, actuators, lambda t: 1.0 if t < 5.0 else 0.6, 8.0, scale,
+                    offset_a)
+    for s in range(len(SURFACES)):
+        (t, g), = grades(hit, s)
+        assert g == pytest.approx(0.4)
+        assert 0.0 < t - 5.0 <= 0.35
+
+
+def test_offset_learnt_once_the_surface_sweeps(model, tables_actuators) -> None:
+    """Held still through calibration the offset cannot be told from the ratio (ratio only);
+    when the surface starts sweeping at 3 s the offset is learnt and a later hit graded right.
+    Known limit: until the sweep has filled the 10 s memory the ratio alone reads the offset;
+    on the rudder (40 mA is a quarter of its current here) that gives one false grade."""
+    tables, actuators = tables_actuators
+    out = fly_swept(model, tables, actuators, lambda t: 1.0 if t < 14.0 else 0.6, 17.0, 1.0,
+                    0.04, sweep_from_s=3.0)
+    for s in range(4):
+        (t, g), = grades(out, s)
+        assert g == pytest.approx(0.4)
+        assert 0.0 < t - 14.0 <= 0.35
+
+
 def _fig7(robust_plant: dict, damage: list) -> dict:
     d = yaml.safe_load(open(ucav_jsb.__file__.replace("ucav_jsb/__init__.py",
                                                       "scenarios/paper_fig7_constant.yaml")))

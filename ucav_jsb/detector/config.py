@@ -53,6 +53,12 @@ class RobustConfig(StrictModel):
         0.3, description="k_cal is clamped to 1 +- this: the largest model error believed, "
         "and the most of a pre-calibration damage it can absorb [-], 0 to 0.9."
     )
+    offset_excitation_a: Annotated[Quantity, _Range(0.001, 10.0, unit="A")] = Field(
+        0.03, description="Spread (standard deviation) of the model hinge current over the "
+        "calibration window above which an additive offset b is calibrated beside the ratio, "
+        "measured = a model + b (hinge offset, current-sensor offset); below it the ratio "
+        "alone, until the surface has swept that much [A], 0.001 to 10."
+    )
     cusum_drift: Annotated[Quantity, _Range(0.0, 0.5)] = Field(
         0.03, description="CUSUM allowance on the relative deviation of the estimate from "
         "its reference (floor; 3 sigma of the measured deviation noise when larger) [-], "

@@ -12,9 +12,15 @@ a shorter memory):
    voltage saturated the current no longer carries the hinge moment. After a gate the surface
    stays gated for gate_holdoff_s, while the filters and the estimate forget it. A gated or
    lightly loaded surface reports observable = 0 and its CUSUM and acceptance restart.
-2. Calibration. Over the first calibration_s of observable flight, k_cal = sum(y I_h) /
-   sum(I_h^2) (the whole window, no forgetting), clamped to 1 +- calibration_bound. This
-   absorbs any multiplicative error of the hinge table or the torque constant. A surface
+2. Calibration. Over the first calibration_s of observable flight, least squares of y = a I_h
+   + b (the whole window, no forgetting), a clamped to 1 +- calibration_bound. a absorbs any
+   multiplicative error of the hinge table or the torque constant; b an additive one (a
+   rigging / tab hinge offset, which damage does not scale, or a current-sensor offset): on a
+   lightly loaded surface a ratio-only calibration reads b as a damage that changes with
+   deflection, and the change test fires on every manoeuvre. b is taken only if I_h spread by
+   offset_excitation_a over the window (held still, slope and offset cannot be separated):
+   otherwise b = 0 and the same fit keeps running with memory calibration_tau_s until it can.
+   The fast estimate is then k = sum((y - b) I_h) / sum(I_h^2), k_cal = a. A surface
    damaged before its calibration ends is calibrated on the damaged ratio: a damage up to the
    bound reads healthy, a larger one reads f = 1 - (1 - f_true)/(1 - bound). Observable = 0
    until the calibration is done: "not yet known" is not "healthy".
@@ -44,13 +50,14 @@ from .isa import isa_density
 
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
 (_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ANCH, _ANCT,
- _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN) = range(22, 42)
-N_STATE = 42
+ _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BKNOWN, _EW, _EX, _EY,
+ _EXX, _EXY) = range(22, 53)
+N_STATE = 53
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
- P_VFRAC, P_HOLD, P_LAM_VAR) = range(17, 30)
+ P_VFRAC, P_HOLD, P_LAM_VAR, P_EXCITE) = range(17, 31)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 
@@ -67,7 +74,20 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         math.exp(-sample_dt_s / r.calibration_tau_s), r.calibration_drift,
         r.calibration_bound, r.cusum_drift, r.cusum_threshold_s, r.accept_s, r.accept_band,
         math.radians(r.stop_margin_deg), r.voltage_fraction,
-        round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S)]])
+        round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S),
+        r.offset_excitation_a]])
+
+
+@njit(cache=True, nogil=True)
+def _affine(n, sx, sy, sxx, sxy, min_std_a):
+    """Least-squares y = a x + b from the sums, or (nan, nan) while x has spread less than
+    min_std_a: without excitation an offset and a slope cannot be told apart."""
+    mx = sx / n
+    var = sxx / n - mx * mx
+    if var <= 0.0 or var < min_std_a * min_std_a:
+        return np.nan, np.nan
+    a = (sxy / n - mx * sy / n) / var
+    return a, sy / n - a * mx
 
 
 @njit(cache=True, nogil=True)
@@ -93,11 +113,15 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, delta, fl
         sxy = lam * st[_SXY, i] + y * i_hinge
         sxx = lam * st[_SXX, i] + i_hinge * i_hinge
         sw = lam * st[_SW, i] + 1.0
+        sx = lam * st[_SX, i] + i_hinge
         st[_SXY, i] = sxy
         st[_SXX, i] = sxx
         st[_SW, i] = sw
+        st[_SX, i] = sx
         loaded = sxx > 0.0 and math.sqrt(sxx / sw) >= min_cur
-        k_fast = sxy / sxx if sxx > 0.0 else np.nan
+        # the calibrated offset b comes off the measured current before the ratio is taken:
+        # sum((y - b) x) = sxy - b sum(x)
+        k_fast = (sxy - st[_BOFF, i] * sx) / sxx if sxx > 0.0 else np.nan
 
         gear = meta[5, i]
         u_est = meta[M_RA, i] * st[_FI1, i] + meta[M_CE, i] * gear * st[_FD2, i]
@@ -116,12 +140,22 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, delta, fl
             if observable:
                 st[_CXY, i] += y * i_hinge
                 st[_CXX, i] += i_hinge * i_hinge
+                st[_CX, i] += i_hinge
+                st[_CY, i] += y
+                st[_CN, i] += 1.0
                 st[_CT, i] += sdt
                 if st[_CT, i] >= par[P_CAL_S]:
-                    b = par[P_BOUND]
-                    kc = min(max(st[_CXY, i] / st[_CXX, i], 1.0 - b), 1.0 + b)
-                    st[_KCAL, i] = kc
-                    st[_KCAL0, i] = kc
+                    bound = par[P_BOUND]
+                    a, b = _affine(st[_CN, i], st[_CX, i], st[_CY, i], st[_CXX, i],
+                                   st[_CXY, i], par[P_EXCITE])
+                    if math.isnan(a) or abs(a - 1.0) > bound:
+                        # not excited (or not believable): ratio only, offset still unknown
+                        a = min(max(st[_CXY, i] / st[_CXX, i], 1.0 - bound), 1.0 + bound)
+                    else:
+                        st[_BOFF, i] = b
+                        st[_BKNOWN, i] = 1.0
+                    st[_KCAL, i] = a
+                    st[_KCAL0, i] = a
                     st[_MODE, i] = _MONITOR
             continue
 
@@ -141,6 +175,28 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, delta, fl
         st[_GP, i] = gp
         st[_GN, i] = gn
         h = par[P_H]
+        if mode == _MONITOR and st[_GRADE, i] == 0.0 and st[_BKNOWN, i] == 0.0:
+            # the offset was not identifiable at calibration (too little excitation): keep
+            # looking, with the calibration's memory, and take it the first time the model
+            # current has swept enough; the change test restarts on the new reference
+            lc = par[P_LAM_CAL]
+            st[_EW, i] = lc * st[_EW, i] + 1.0
+            st[_EX, i] = lc * st[_EX, i] + i_hinge
+            st[_EY, i] = lc * st[_EY, i] + y
+            st[_EXX, i] = lc * st[_EXX, i] + i_hinge * i_hinge
+            st[_EXY, i] = lc * st[_EXY, i] + y * i_hinge
+            a, b = _affine(st[_EW, i], st[_EX, i], st[_EY, i], st[_EXX, i], st[_EXY, i],
+                           par[P_EXCITE])
+            if not math.isnan(a) and abs(a - 1.0) <= par[P_BOUND]:
+                st[_BOFF, i] = b
+                st[_BKNOWN, i] = 1.0
+                st[_KCAL, i] = a
+                st[_KCAL0, i] = a
+                st[_GP, i] = 0.0
+                st[_GN, i] = 0.0
+                st[_VAR, i] = 0.0
+                st[_DMEAN, i] = 0.0
+                continue
         if mode == _MONITOR:
             if gp > h or gn > h:
                 st[_MODE, i] = _CHANGED
