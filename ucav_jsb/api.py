@@ -55,7 +55,8 @@ class _FlownDetector:
         self.settings = settings
 
     def update(self, sample):
-        return self.det.update(sample.current_a, sample.position_rad, sample.flight_state)
+        return self.det.update(sample.current_a, sample.position_rad, sample.flight_state,
+                               sample.pitot_pa)
 
 
 def _detector_factory(scenario: Scenario) -> Callable | None:

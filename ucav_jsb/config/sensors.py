@@ -32,6 +32,17 @@ Flight state (:class:`AirDataConfig`), 1-sigma Gaussian:
 - body rates (p, q, r) 0.05 deg/s -- assumption.
 - true airspeed 0.3 m/s -- assumption.
 - altitude 1.0 m -- assumption.
+
+Pitot-static probe (:class:`PitotStaticConfig`), total and static pressure of the true day:
+
+- ``static_noise_pa = 5``, ``total_noise_pa = 5`` Pa, 1 sigma, white per sample -- assumption:
+  about 0.005 % of a 0..110 kPa air-data transducer's span (silicon-resonant air-data sensors
+  are specified at 0.01-0.02 % of span *accuracy*; their sample-to-sample noise is below
+  that). On q-bar at 150 m/s and 1000 m (12.5 kPa) it is ~0.06 %, against the ~5 % an ISA
+  density makes on a day 15 K off standard.
+- ``lag_s = 0`` -- no pneumatic lag by default (short lines to a fuselage-mounted air-data
+  computer lag by a few ms); set it for a first-order lag on both pressures, applied to the
+  true pressures before the noise (the transducer's noise is not filtered by the line).
 """
 
 from __future__ import annotations
@@ -136,6 +147,24 @@ class AirDataConfig(StrictModel):
         )
 
 
+class PitotStaticConfig(StrictModel):
+    """Total and static pressure of the pitot-static probe. Defaults: module docstring."""
+
+    static_noise_pa: Annotated[Quantity, non_negative("Pa")] = Field(
+        5.0, description="Static-pressure noise [Pa, 1 sigma]."
+    )
+    total_noise_pa: Annotated[Quantity, non_negative("Pa")] = Field(
+        5.0, description="Total-pressure noise [Pa, 1 sigma]."
+    )
+    lag_s: Annotated[Quantity, non_negative("s")] = Field(
+        0.0, description="First-order (pneumatic) lag on both pressures; 0 = none [s]."
+    )
+
+    def sigma_pa(self) -> np.ndarray:
+        """Noise sigma in PITOT_FIELDS order (static, total), Pa."""
+        return np.array([self.static_noise_pa, self.total_noise_pa], dtype=np.float64)
+
+
 class SensorConfig(StrictModel):
     """The whole sensor layer. ``sample_period_s=None`` samples every lockstep step."""
 
@@ -150,6 +179,10 @@ class SensorConfig(StrictModel):
     air_data: Annotated[AirDataConfig, Block] = Field(
         default_factory=AirDataConfig,  # type: ignore[arg-type]
         description="Flight-state channels.",
+    )
+    pitot: Annotated[PitotStaticConfig, Block] = Field(
+        default_factory=PitotStaticConfig,  # type: ignore[arg-type]
+        description="Pitot-static total and static pressure (the detector's air-data q-bar).",
     )
     seed: Seed = Field(0, description="Seeds every random draw of the run [-].")
     sample_period_s: Annotated[Quantity, positive("s")] | None = Field(

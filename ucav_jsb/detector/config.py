@@ -100,6 +100,12 @@ class DetectorConfig(StrictModel):
         "estimate against an in-flight calibration, with a change test and saturation "
         "gating; 'none': no detector."
     )
+    qbar_source: Literal["isa", "pitot"] = Field(
+        "isa", description="Dynamic pressure of the onboard model: 'isa', the standard day's "
+        "density at the measured altitude times the measured true airspeed squared (off by "
+        "about -Delta T / T on a non-standard day); 'pitot', from the measured static and total "
+        "pressure (compressible relation, independent of the day's temperature)."
+    )
     window_s: Annotated[Quantity, _Range(0.01, 10.0, unit="s")] = Field(
         0.4, description="Length of each of the two consecutive stability windows [s]."
     )

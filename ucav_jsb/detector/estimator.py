@@ -3,9 +3,10 @@
 Per sample and per surface:
 
 1. Onboard model. Dynamic pressure from the detector's own ISA density at the measured altitude
-   and the measured true airspeed; the healthy hinge moment H_model = q S c C_h(delta_meas,
-   alpha_meas or beta_meas) from its own copy of the table (bilinear, clamped at the edges as
-   JSBSim's tables are).
+   and the measured true airspeed, or (``qbar_source: pitot``) from the measured static and
+   total pressure (``ucav_jsb.detector.airdata``); the healthy hinge moment
+   H_model = q S c C_h(delta_meas, alpha_meas or beta_meas) from its own copy of the table
+   (bilinear, clamped at the edges as JSBSim's tables are).
 2. Ideal standard current from the motor's torque balance, C_m I = J_eq N delta'' + H/N. This
    is the paper's I_s derived from the motor equations (its printed I_s mixes a transfer
    function with time signals); the armature's electrical equation is not needed, because
@@ -42,7 +43,7 @@ import scipy.linalg
 from numba import njit
 
 from .config import DetectorConfig
-from .isa import isa_density
+from .airdata import QBAR_SOURCES, onboard_qbar
 from .model import OnboardModel
 
 N_OUT = 4  # current_model_a, failure_est, grade, observable
@@ -138,12 +139,12 @@ def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, del
 
 
 @njit(cache=True, nogil=True)
-def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs,
+def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs, air,
                    delta, flow, ch, meta, par):
     """One sample for every surface; arguments are packed because each array argument
     costs ~0.1 us to pass. `par`: ad00 ad01 ad10 ad11 bd0 bd1 w2 2zw (filter), lam,
     min_current, block, n_window_blocks, max_change, step, hysteresis, sample_dt,
-    filter_order. `meta`
+    filter_order. `air`: q-bar source (0 ISA, 1 pitot), static and total pressure. `meta`
     rows: n_delta, n_flow, flow_is_beta, S*c, C_m, N, J_eq. Returns the new event count."""
     lam = par[8]
     min_cur = par[9]
@@ -154,8 +155,7 @@ def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs,
     hyst = par[14]
     sdt = par[15]
     order4 = par[16] == 4.0
-    rho = isa_density(fs[0])
-    qbar = 0.5 * rho * fs[1] * fs[1]
+    qbar = onboard_qbar(fs, air)
     alpha_deg = fs[2] * 57.29577951308232
     beta_deg = fs[3] * 57.29577951308232
     n_s = cur.shape[0]
@@ -297,14 +297,24 @@ class FailureDetector:
                                [m.ce_v_s_per_rad for m in model.motors]])
             self._meta = np.vstack([self._meta, design])
             self._step = robust_step
+        # q-bar source and this sample's pressures, handed to the kernels in one array
+        self._air = np.array([float(QBAR_SOURCES.index(config.qbar_source)), np.nan, np.nan])
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3]}
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray,
-               flight_state: np.ndarray) -> dict[str, np.ndarray]:
-        """Consume one sample (SI). Returns views of this sample's outputs per surface
-        (reused buffers: copy to keep)."""
+               flight_state: np.ndarray, pitot_pa: np.ndarray | None = None
+               ) -> dict[str, np.ndarray]:
+        """Consume one sample (SI; ``pitot_pa`` the measured static and total pressure,
+        needed with ``qbar_source: pitot``). Returns views of this sample's outputs per
+        surface (reused buffers: copy to keep)."""
         m = self.model
+        air = self._air
+        if air[0] == 1.0:
+            if pitot_pa is None:
+                raise ValueError("qbar_source 'pitot' needs the sample's pitot_pa")
+            air[1] = pitot_pa[0]
+            air[2] = pitot_pa[1]
         need = self._n_events + self._out.shape[1]
         if need > self._events.shape[0]:
             # one sample adds at most one output per surface: grow, never drop one
@@ -314,12 +324,12 @@ class FailureDetector:
         if self._robust:
             self._n_events = self._step(
                 self._st, self._out, self._events, self._n_events, self._k, current_a,
-                position_rad, flight_state, m.delta_deg, m.flow_deg, m.ch, self._meta,
+                position_rad, flight_state, air, m.delta_deg, m.flow_deg, m.ch, self._meta,
                 self._par)
         else:
             self._n_events = _detector_step(
                 self._st, self._ring, self._out, self._events, self._n_events, self._k,
-                current_a, position_rad, flight_state, m.delta_deg, m.flow_deg, m.ch,
+                current_a, position_rad, flight_state, air, m.delta_deg, m.flow_deg, m.ch,
                 self._meta, self._par)
         self._k += 1
         return self.view

@@ -46,7 +46,7 @@ import numpy as np
 from numba import njit
 
 from .estimator import _FD2, _FI1, _front_end
-from .isa import isa_density
+from .airdata import onboard_qbar
 
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
 (_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ANCH, _ANCT,
@@ -91,7 +91,7 @@ def _affine(n, sx, sy, sxx, sxy, min_std_a):
 
 
 @njit(cache=True, nogil=True)
-def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, delta, flow, ch,
+def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delta, flow, ch,
                 meta, par):
     """One sample for every surface (argument layout as the paper's kernel, without its
     window ring). Returns the new event count."""
@@ -101,8 +101,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, delta, fl
     sdt = par[15]
     order4 = par[16] == 4.0
     lam = par[P_LAM]
-    rho = isa_density(fs[0])
-    qbar = 0.5 * rho * fs[1] * fs[1]
+    qbar = onboard_qbar(fs, air)
     alpha_deg = fs[2] * 57.29577951308232
     beta_deg = fs[3] * 57.29577951308232
     for i in range(cur.shape[0]):

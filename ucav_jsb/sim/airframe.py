@@ -54,7 +54,7 @@ PROPS = {
     "r_rad_s": "velocities/r-rad_sec",
     "qbar_psf": "aero/qbar-psf",
     "rho_slugft3": "atmosphere/rho-slugs_ft3",
-    "pressure_psf": "atmosphere/P-psf",
+    "pressure_psf": "atmosphere/P-psf",  # static pressure of the true (non-standard) day
     "temperature_r": "atmosphere/T-R",
     "time_s": "simulation/sim-time-sec",
     "throttle": "fcs/throttle-pos-norm",
@@ -109,8 +109,22 @@ SURFACE_PROPS = {
     "hinge_scale": "plant/{s}-hinge-scale",
     "hinge_offset_ftlbf": "plant/{s}-hinge-offset-ftlbf",
 }
+# JSBSim's ratio of specific heats (FGAtmosphere::SHRatio): its speed of sound, and so its
+# Mach number, assume it; a pitot probe's total pressure follows from the same value.
+JSBSIM_GAMMA = 1.4
 FLIGHT_STATE = ("altitude_m", "airspeed_mps", "alpha_rad", "beta_rad", "phi_rad", "theta_rad",
                 "psi_rad", "p_rad_s", "q_rad_s", "r_rad_s")
+
+
+def pitot_total_ratio(mach: float, gamma: float = JSBSIM_GAMMA) -> float:
+    """Total over static pressure at a pitot probe's mouth: isentropic below Mach 1, the
+    Rayleigh pitot formula (normal shock ahead of the probe) above."""
+    m2 = mach * mach
+    if mach <= 1.0:
+        return (1.0 + 0.5 * (gamma - 1.0) * m2) ** (gamma / (gamma - 1.0))
+    behind = ((gamma + 1.0) ** 2 * m2 / (4.0 * gamma * m2 - 2.0 * (gamma - 1.0))) \
+        ** (gamma / (gamma - 1.0))
+    return behind * (1.0 - gamma + 2.0 * gamma * m2) / (gamma + 1.0)
 
 
 def surface_prop(kind: str, surface: str) -> str:
@@ -246,6 +260,7 @@ class Airframe:
                                                    "beta_rad", "phi_rad", "theta_rad",
                                                    "psi_rad", "p_rad_s", "q_rad_s",
                                                    "r_rad_s")]
+        self._pitot_nodes = (self._node["pressure_psf"], self._node["mach"])
         self._cmd_hinge = ([(n, 1.0) for n in self._surf["cmd_rad"]]
                            + [(n, FTLBF_TO_NM) for n in self._surf["hinge_ftlbf"]])
         self.trim_result: TrimResult | None = None
@@ -410,6 +425,16 @@ class Airframe:
         v[1] *= FT_TO_M
         return v
 
+    def pitot_pa(self) -> tuple[float, float]:
+        """Static and total pressure (Pa) a pitot-static probe in the free stream would see.
+
+        JSBSim has no total-pressure property; it is the isentropic stagnation pressure of
+        its own static pressure and Mach number, p_t = p (1 + (g-1)/2 M^2)^(g/(g-1)), and
+        above Mach 1 the Rayleigh pitot formula (the probe sits behind a normal shock)."""
+        p = self._pitot_nodes[0].get_double_value() * PSF_TO_PA
+        m = self._pitot_nodes[1].get_double_value()
+        return p, p * pitot_total_ratio(m)
+
     def sim_time_s(self) -> float:
         return self._node["time_s"].get_double_value()
 
@@ -420,4 +445,4 @@ class Airframe:
 
 
 __all__ = ["Airframe", "AirframeError", "TrimError", "TrimResult", "PROPS", "SURFACE_PROPS",
-           "FLIGHT_STATE", "check_model"]
+           "FLIGHT_STATE", "JSBSIM_GAMMA", "check_model", "pitot_total_ratio"]

@@ -7,7 +7,8 @@ Order within one step k (t = k dt), and why:
    previous step (the actuator sees its load with the one-step delay a sampled rig has too),
    advance by dt, and their positions are written back;
 3. JSBSim runs one step: control law -> aerodynamics (with the new positions) -> integration;
-4. the sensors sample the true current, deflection and flight state; the detector, if any,
+4. the sensors sample the true current, deflection, flight state and pitot-static pressures;
+   the detector, if any,
    consumes the sample; the recorder keeps a row every `output_stride` steps.
 
 A failure mid-run (NaN, leaving the envelope) stops the loop and keeps the record up to that
@@ -216,6 +217,8 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     set_sp = af.set_setpoints
     run = af.run
     read_fs = af.flight_state
+    read_pitot = af.pitot_pa
+    per_sample = sensors.steps_per_sample
     progress_every = max(1, n_steps // 200)
     ctl = None if step_hook is None else StepControl(
         af, dt, n_steps, stride, cmd, bank, fstate, failure_true, events,
@@ -229,7 +232,8 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
             # commands and hinge moments of the same state (read once, used by the recorder
             # and by the actuators below)
             cmd_hinge[:] = read_surfaces()
-            sample = sensors.sample(k, bank.current_a, bank.position_rad, fstate)
+            sample = sensors.sample(k, bank.current_a, bank.position_rad, fstate,
+                                    read_pitot() if k % per_sample == 0 else None)
             if sample is not None:
                 sample_cur = sample.current_a
                 sample_pos = sample.position_rad

@@ -17,6 +17,14 @@ Deflection, per surface (potentiometer)::
 Flight state (air data + attitude + rate gyros): additive white Gaussian noise, no quantisation,
 no lag (a first-order lag was deliberately left out; see the brief).
 
+Pitot-static pressures (static, then total, of the true day; :attr:`Sample.pitot_pa`)::
+
+    p [Pa] --(first-order lag lag_s, optional)--> (+ noise) --> p_meas
+
+They travel beside the flight state, not in it, so every consumer of the 10-element flight
+state sees what it saw before. The lag's state is the one piece of history in the suite: with
+``lag_s > 0`` a pressure at step k depends on the inputs at every sample before it.
+
 Quantiser convention (shared by the ADC and the potentiometer)
 ---------------------------------------------------------------
 A bipolar ``bits``-bit converter over +-``range`` has ``LSB = 2*range / 2**bits`` and two's
@@ -43,6 +51,9 @@ seeded by ``SeedSequence(seed, spawn_key=(SENSOR_STREAM_TAG, block))``. The meas
 step k therefore depends only on (seed, k, inputs at k): not on how many calls came before,
 nor on any other consumer of the scenario seed. (Bit-identical across numpy versions is not
 promised by numpy for ``Generator`` methods; within one environment it is.)
+The pitot-static noise comes from its own stream, ``spawn_key=(PITOT_STREAM_TAG, block)``,
+``standard_normal((1024, 2))``: adding the probe left every draw of the 20 older channels
+exactly as it was.
 
 The hot path does no rng call and allocates no array: it runs ~10 small in-place ufuncs on
 preallocated buffers. **The returned Sample and its arrays are reused buffers owned by the
@@ -63,7 +74,8 @@ from ucav_jsb.fields import require_positive
 from ucav_jsb.config.plant import CurrentSensorDeparture, PotentiometerDeparture
 from ucav_jsb.surfaces import SURFACES
 
-__all__ = ["DEFAULT_TRAVEL_RAD", "FLIGHT_STATE_FIELDS", "NOISE_BLOCK_SAMPLES", "Sample",
+__all__ = ["DEFAULT_TRAVEL_RAD", "FLIGHT_STATE_FIELDS", "NOISE_BLOCK_SAMPLES", "PITOT_FIELDS",
+           "Sample",
            "SensorConfig", "SensorSuite", "adc_quantise", "lsb_v"]
 
 FLIGHT_STATE_FIELDS: tuple[str, ...] = (
@@ -79,6 +91,8 @@ FLIGHT_STATE_FIELDS: tuple[str, ...] = (
     "r_rad_s",
 )
 
+PITOT_FIELDS: tuple[str, ...] = ("static_pressure_pa", "total_pressure_pa")
+
 N_SURFACES: int = len(SURFACES)
 N_FLIGHT: int = len(FLIGHT_STATE_FIELDS)
 # Channel layout of the noise block and the working buffer: currents, positions, flight state.
@@ -90,6 +104,9 @@ NOISE_BLOCK_SAMPLES: int = 1024
 # Spawn-key tag that keeps the sensor stream apart from other users of the same scenario seed
 # (a plain SeedSequence(seed).spawn() would otherwise hand out keys (0,), (1,), ...).
 SENSOR_STREAM_TAG: int = 0x5E75
+# The pitot-static probe's own stream: drawing its noise from the block above would have
+# changed the draws of every older channel.
+PITOT_STREAM_TAG: int = 0x9170
 # Tolerance on sample_period_s / dt_s being an integer (dimensionless, relative).
 _RATIO_TOL: float = 1e-9
 
@@ -136,6 +153,7 @@ class Sample:
     current_a: np.ndarray  # (5,) in SURFACES order
     position_rad: np.ndarray  # (5,) in SURFACES order
     flight_state: np.ndarray  # (10,) in FLIGHT_STATE_FIELDS order
+    pitot_pa: np.ndarray  # (2,) in PITOT_FIELDS order; NaN when the rig gave no pressures
 
     def copy(self) -> Sample:
         """A detached snapshot with fresh, writeable arrays."""
@@ -144,6 +162,7 @@ class Sample:
             current_a=self.current_a.copy(),
             position_rad=self.position_rad.copy(),
             flight_state=self.flight_state.copy(),
+            pitot_pa=self.pitot_pa.copy(),
         )
 
 
@@ -259,11 +278,23 @@ class SensorSuite:
         self._w_flight = self._buf[_N_QUANTISED:]
         ro = self._buf.view()
         ro.flags.writeable = False
+        pit = config.pitot
+        self._pitot_sigma = pit.sigma_pa()
+        self._pitot_noise = np.empty((NOISE_BLOCK_SAMPLES, len(PITOT_FIELDS)), dtype=np.float64)
+        self._pitot_block_index = -1
+        # exact discretisation of the lag at the sample period for an input held over it
+        period_s = self.steps_per_sample * self.dt_s
+        self._pitot_gain = 1.0 if pit.lag_s == 0.0 else -math.expm1(-period_s / pit.lag_s)
+        self._pitot_state: list[float] | None = None  # the lag starts settled on its input
+        self._pitot_buf = np.full(len(PITOT_FIELDS), np.nan)
+        pro = self._pitot_buf.view()
+        pro.flags.writeable = False
         self._sample = Sample(
             time_s=0.0,
             current_a=ro[:N_SURFACES],
             position_rad=ro[N_SURFACES:_N_QUANTISED],
             flight_state=ro[_N_QUANTISED:],
+            pitot_pa=pro,
         )
 
     # -- noise ---------------------------------------------------------------------------
@@ -275,6 +306,30 @@ class SensorSuite:
         rng.standard_normal(out=self._noise)
         self._noise *= self._sigma
         self._block_index = block_index
+
+    def _load_pitot_block(self, block_index: int) -> None:
+        ss = np.random.SeedSequence(self.config.seed, spawn_key=(PITOT_STREAM_TAG, block_index))
+        np.random.Generator(np.random.PCG64(ss)).standard_normal(out=self._pitot_noise)
+        self._pitot_noise *= self._pitot_sigma
+        self._pitot_block_index = block_index
+
+    def _measure_pitot(self, block: int, row: int, pitot_pa) -> None:
+        if pitot_pa is None:
+            self._pitot_buf[:] = np.nan
+            return
+        ps, pt = float(pitot_pa[0]), float(pitot_pa[1])
+        st = self._pitot_state
+        if st is None:
+            st = self._pitot_state = [ps, pt]
+        else:
+            g = self._pitot_gain
+            st[0] += g * (ps - st[0])
+            st[1] += g * (pt - st[1])
+        if block != self._pitot_block_index:
+            self._load_pitot_block(block)
+        noise = self._pitot_noise[row]
+        self._pitot_buf[0] = st[0] + noise[0]
+        self._pitot_buf[1] = st[1] + noise[1]
 
     # -- per step ------------------------------------------------------------------------
 
@@ -288,12 +343,15 @@ class SensorSuite:
         current_a: np.ndarray,
         position_rad: np.ndarray,
         flight_state: np.ndarray,
+        pitot_pa=None,
     ) -> Sample | None:
         """Measure the true signals at step ``step_index``; None when no sample is due.
 
         ``current_a`` and ``position_rad`` have shape (5,) in SURFACES order, ``flight_state``
-        shape (10,) in FLIGHT_STATE_FIELDS order, all SI. Shapes are not re-checked here (hot
-        path) beyond what numpy's slice assignment enforces. Returns the suite's reused Sample.
+        shape (10,) in FLIGHT_STATE_FIELDS order, ``pitot_pa`` the true (static, total)
+        pressure or None (then the sample's ``pitot_pa`` is NaN), all SI. Shapes are not
+        re-checked here (hot path) beyond what numpy's slice assignment enforces. Returns the
+        suite's reused Sample.
         """
         if step_index < 0:
             raise ValueError(f"step_index must be >= 0, got {step_index}")
@@ -305,6 +363,7 @@ class SensorSuite:
             self._load_block(block)
         _measure(self._buf, current_a, position_rad, flight_state, self._noise, row,
                  self._consts)
+        self._measure_pitot(block, row, pitot_pa)
 
         s = self._sample
         s.time_s = step_index * self.dt_s
