@@ -53,7 +53,7 @@ def one_case(args):
     return {"surface": surface, "rate": rate, "input": inp, "completed": r.completed,
             "outcome": ev.get("outcome"), "grade": ev.get("detected_grade"),
             "est": ev.get("detected_failure_rate"), "time_s": ev.get("detection_time_s"),
-            "obs_frac": ev.get("observable_fraction"),
+            "truth_low_frac": ev.get("truth_low_current_fraction"),
             "model_current_rms_a": float((cur**2).mean() ** 0.5) if len(cur) else None,
             "false_alarms": len(r.summary.get("false_alarms", [])), "saturated": sat,
             "error": r.error}
