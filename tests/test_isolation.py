@@ -24,13 +24,16 @@ AT_S = 3.0
 MANOEUVRE = {"roll_deg": {"kind": "sine", "amplitude": 15.0, "period_s": 6.0, "start_s": 0.5}}
 
 
-def fly(fault: dict, method: str = "paper", commands: dict | None = None,
-        duration_s: float = 5.0):
+def fly(fault: dict | None, method: str = "paper", commands: dict | None = None,
+        duration_s: float = 5.0, probe: dict | None = None):
+    detector: dict = {"method": method}
+    if probe is not None:
+        detector["probe"] = probe
     scenario = {
         "aircraft": "ucav", "duration_s": duration_s,
         "initial": {"altitude_m": 3000.0, "airspeed_mps": 180.0, "heading_deg": 0.0},
-        "commands": commands or {}, "damage": [{"at_s": AT_S, **fault}],
-        "sensors": {"seed": 0}, "turbulence": "none", "detector": {"method": method}}
+        "commands": commands or {}, "damage": [] if fault is None else [{"at_s": AT_S, **fault}],
+        "sensors": {"seed": 0}, "turbulence": "none", "detector": detector}
     return ucav_jsb.simulate(scenario)
 
 
@@ -110,6 +113,73 @@ def test_a_jam_where_the_command_stays_is_named_from_the_integrators_drift() -> 
     assert 1.0 < event["kind_time_s"] < 4.0
     assert result.summary["false_alarms"] == []
     assert result.timeseries["elevator_left_pos_meas_deg"].loc[AT_S:].agg(np.ptp) < 0.1
+
+
+JAM_PROBE = {"amplitude_deg": 0.5, "frequency_hz": 3.0, "when": "always"}
+# scenarios/sweep_faults_probe.yaml's probe
+SWEEP_PROBE = {"amplitude_deg": 0.3, "frequency_hz": 2.0, "when": "always",
+               "surfaces": [s for s in SURFACES if not s.startswith("rudder")]}
+
+
+def test_the_jam_probe_names_a_jam_where_the_command_rests_within_0_3_s() -> None:
+    # the same jam in steady flight with the flight computer's continuous probe (0.3 deg,
+    # 2 Hz on elevators and ailerons): the command now leaves the jam within a fraction of a
+    # period
+    result = fly({"surface": "elevator_left", "kind": "stuck"}, probe=SWEEP_PROBE)
+    event = only_event(result)
+    assert (event["outcome"], event["detected_kind"]) == ("detected", "stuck"), event
+    assert event["kind_time_s"] < 0.3
+    assert result.summary["false_alarms"] == []
+
+
+def test_a_weak_winding_under_the_probe_is_named_motor_not_loss() -> None:
+    # the probe swings the hinge-current ratio about its mean (the inertial current the
+    # estimator removes at its healthy size is 1/scale too large); the motor test reads it
+    # smoothed: named motor, no loss grade first
+    result = fly({"surface": "elevator_left", "kind": "motor", "torque_constant_scale": 0.6},
+                 probe=SWEEP_PROBE, duration_s=6.0)
+    event = only_event(result)
+    assert (event["outcome"], event["detected_kind"]) == ("detected", "motor"), event
+    assert result.summary["false_alarms"] == []
+
+
+def test_a_rudder_jammed_in_a_bank_sine_is_named_from_its_winding_current() -> None:
+    # the turn moves the rudder's command away from the jam slowly (0.04 deg in 0.25 s, about
+    # three pot steps): the integrator winds the current to twenty times its 0.03 A load
+    # within 0.4 s, the signature the creep test reads (before that test: named at 0.64 s)
+    result = fly({"surface": "rudder", "kind": "stuck"}, commands=MANOEUVRE, duration_s=4.5)
+    event = only_event(result)
+    assert (event["outcome"], event["detected_kind"]) == ("detected", "stuck"), event
+    assert event["kind_time_s"] < 0.4
+    ts = result.timeseries.loc[AT_S:AT_S + event["kind_time_s"]]
+    # it did not move: within three steps of the 0.0147 deg pot (noise 0.01 deg rms)
+    assert float(ts["rudder_pos_meas_deg"].agg(np.ptp)) < 0.05
+    # the true armature current: ten times what the load drew when it jammed
+    current = ts["rudder_current_true_a"].abs()
+    assert float(current.iloc[-1]) > 10.0 * float(current.iloc[0])
+
+
+def test_the_jam_probe_excites_each_pair_in_antiphase_so_its_pitch_input_cancels() -> None:
+    # healthy flight, every surface probed: the two elevators swing 0.5 deg in antiphase
+    # (their difference at 3 Hz, their sum without it), the detector names nothing, and the
+    # pitch attitude stays within 0.01 deg of trim -- an in-phase pair would be a 0.5 deg
+    # elevator input at 3 Hz (measured with scripts/probe_cost.py: 0.056 deg, 1.0 deg/s)
+    result = fly(None, probe=JAM_PROBE)
+    assert result.summary["detector_outputs"] == []
+    ts = result.timeseries.loc[1.0:]
+    left, right = ts["elevator_left_pos_deg"], ts["elevator_right_pos_deg"]
+    t = ts.index.to_numpy()
+    basis = np.column_stack([np.sin(2 * np.pi * 3.0 * t), np.cos(2 * np.pi * 3.0 * t),
+                             np.ones_like(t)])
+
+    def amplitude(x):
+        c = np.linalg.lstsq(basis, x.to_numpy(), rcond=None)[0]
+        return float(np.hypot(c[0], c[1]))
+
+    # the elevator servo passes 3 Hz with its ~8.7 Hz bandwidth: 0.5 deg each, within 5 %
+    assert amplitude(left - right) == pytest.approx(1.0, rel=0.05)
+    assert amplitude(left + right) < 0.02
+    assert float((ts["theta_deg"] - ts["theta_deg"].iloc[0]).abs().max()) < 0.01
 
 
 def test_a_healthy_manoeuvring_flight_names_nothing() -> None:

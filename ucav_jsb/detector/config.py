@@ -112,8 +112,16 @@ class ProbeConfig(StrictModel):
     )
     surfaces: list[SurfaceName] | None = Field(
         None, description="Surfaces that may be probed, by the aircraft's names (default: "
-        "those its surfaces.yaml declares with axis yaw, the ucav's rudder: they carry "
-        "almost no hinge load in coordinated flight)."
+        "with when 'light_load', those its surfaces.yaml declares with axis yaw, the ucav's "
+        "rudder: they carry almost no hinge load in coordinated flight; with when 'always', "
+        "every surface)."
+    )
+    when: Literal["light_load", "always"] = Field(
+        "light_load", description="'light_load': probe a listed surface only while its hinge "
+        "current stays below the gate (with the robust method: also while its estimate does "
+        "not resolve a step); 'always': a continuous excitation of every listed surface, so a "
+        "surface jammed where the command rests is seen within a fraction of a period (a jam "
+        "shows only once the command moves away from it)."
     )
 
 

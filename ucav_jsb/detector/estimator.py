@@ -309,8 +309,13 @@ class FailureDetector:
             if len(model.surfaces) != n_surfaces or len(model.axes) != n_surfaces:
                 raise ValueError("probing needs the onboard model's surface names and axes "
                                  "(OnboardModel.from_aircraft)")
-            probed = pc.surfaces if pc.surfaces is not None else [
-                s for s, axis in zip(model.surfaces, model.axes) if axis == "yaw"]
+            if pc.surfaces is not None:
+                probed = pc.surfaces
+            elif pc.when == "always":
+                probed = list(model.surfaces)
+            else:
+                probed = [s for s, axis in zip(model.surfaces, model.axes) if axis == "yaw"]
+            self._probe_always = pc.when == "always"
             # The probe offset this sample asks the flight computer to add to each
             # surface's command [rad]; the command path (not the detector) adds it.
             self.probe_rad = np.zeros(n_surfaces)
@@ -318,6 +323,15 @@ class FailureDetector:
             self._probe_amp = math.radians(pc.amplitude_deg)
             self._probe_n = max(2, round(1.0 / (pc.frequency_hz * self.sample_dt_s)))
             self._probe_sin = np.sin(2.0 * math.pi * np.arange(self._probe_n) / self._probe_n)
+            # Surfaces that act on one axis are probed in alternating phase (in manifest
+            # order), so a left/right pair's moments about that axis cancel: the pair's
+            # probe costs the flight its small cross-axis terms, not a pitch or roll input.
+            seen: dict[str, int] = {}
+            sign = []
+            for axis in model.axes:
+                sign.append(-1.0 if seen.get(axis, 0) % 2 else 1.0)
+                seen[axis] = seen.get(axis, 0) + 1
+            self._probe_sign = np.array(sign)
             self._probe_lam = math.exp(-self.sample_dt_s / PROBE_LOAD_TAU_S)
             self._probe_load = np.zeros(n_surfaces)
             self._probe_on = np.zeros(n_surfaces, dtype=bool)
@@ -365,12 +379,15 @@ class FailureDetector:
         zero-mean part filtered out) is below min_current_a, and, with the robust method,
         also while it does not resolve a step of resolve_step (calibrating, or its estimate
         too noisy: a rudder whose load swings through zero in a bank sine); switched only at
-        the start of a period, so every excitation is whole periods of a zero-mean sine."""
+        the start of a period, so every excitation is whole periods of a zero-mean sine.
+        With ``when: always`` every listed surface is probed from the first sample on."""
         lam = self._probe_lam
         self._probe_load *= lam
         self._probe_load += (1.0 - lam) * self._out[0]
         j = self._k % self._probe_n
-        if j == 0:
+        if j == 0 and self._probe_always:
+            self._probe_on[:] = self._probe_mask
+        elif j == 0:
             need = np.abs(self._probe_load) < self.config.min_current_a
             if self._robust:
                 from .robust import _RESOLVED
@@ -379,7 +396,8 @@ class FailureDetector:
             self._probe_on[:] = self._probe_mask & need
             if self._k == 0:
                 self._probe_on[:] = False  # no load known yet
-        self.probe_rad[:] = self._probe_on * (self._probe_amp * self._probe_sin[j])
+        self.probe_rad[:] = self._probe_on * self._probe_sign * (self._probe_amp
+                                                                 * self._probe_sin[j])
 
     @property
     def outputs(self) -> list[tuple[float, int, float, float]]:

@@ -23,8 +23,10 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
 - ``stuck``: the motor fights and nothing moves: |e| >= STUCK_ERROR_DEG, |nu| < STUCK_RATE
   (the rate over STILL_RATE_TAU_S, so the potentiometer's noise is averaged), kappa >
   FIGHT_CURRENT, for STUCK_CONFIRM_S without a break; or, when the command has hardly moved
-  from the jam, the loop's integrator winding the current up against it: |e| >=
-  CREEP_ERROR_DEG of one sign, kappa > CREEP_CURRENT, for CREEP_CONFIRM_S; or, the position
+  from the jam, the loop's integrator winding the current up against it: the position still,
+  off the stops, the current beyond the model of one sign and above CREEP_MIN_A and
+  CREEP_RATIO times the model current (towards the command once |e| >= CREEP_ERROR_DEG, below
+  which the error's sign is the pot's noise), for CREEP_CONFIRM_S; or, the position
   still (within FROZEN_STILL_DEG), either the load moving while the current does not (least
   squares over FROZEN_TAU_S of the smoothed measured on the smoothed model current: slope <
   FROZEN_SLOPE with the mean ratio above 0.7), or, with the command within the pot's step of
@@ -55,12 +57,16 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
   and the measured current by OSC_CURRENT_A (a floating surface swings without current),
   OSC_HALF_CYCLES of them in a row of consistent length (ratio <= 1.6), name it: two periods
   after the onset, inside the three the targets allow;
-- ``motor``: the estimator's running failure rate f = 1 - I_meas/I_model is negative (more
-  current than the model for the same deflection: the torque constant is down), below
-  -max(grade_step/2 + hysteresis, MOTOR_MIN_FAILURE), steady within max(max_change, 25 %
-  of |f|), over window_s of observable samples (unobservable ones skipped),
-  tracking (|e| < TRACKING_ERROR_DEG), off the stops (a stop takes load the current does not
-  carry) and below 0.8 of the stall current throughout;
+- ``motor``: the estimator's running failure rate f = 1 - I_meas/I_model, smoothed over
+  MOTOR_SMOOTH_S, is negative (more current than the model for the same deflection: the
+  torque constant is down), below -max(grade_step/2 + hysteresis, MOTOR_MIN_FAILURE), steady
+  within max(max_change, 25 % of |f|), over window_s of observable samples (unobservable
+  ones skipped), tracking (|e| smoothed the same way < TRACKING_ERROR_DEG), off the stops (a
+  stop takes load the current does not carry) and below 0.8 of the stall current
+  throughout. Where a surface's inertial current exceeds its hinge current (the ucav's
+  rudder under a 2 Hz probe), the hinge ratio reads the inertial current the estimator
+  removes at its healthy size, and a weak winding can read as a loss: with a single-tone
+  excitation and no trim load the two scale factors cannot be separated;
 - ``loss``: the estimator's graded output above 0, as today.
 
 Once a kind other than loss is named on a surface it stays (a latched monitor: one output,
@@ -88,8 +94,13 @@ STILL_RATE_TAU_S = 0.02  # the rate a still-position test reads: the pot's noise
 FIGHT_CURRENT = 0.08
 STUCK_CONFIRM_S = 0.04
 CREEP_ERROR_DEG = 0.03  # 2.5 potentiometer steps of the ucav's 12-bit pot over +-25 deg
-CREEP_CURRENT = 0.1
-CREEP_CONFIRM_S = 0.15
+# The plant's healthy departures from the model while a surface holds still are tens of mA
+# (a 3 N m hinge offset is 15-46 mA on the ucav's gears, 0.05 N m of motor friction 11 mA);
+# a jam's integrator winds a sub-degree error into amperes within tenths of a second
+# (measured: a rudder jammed in the bank sine, 1.2 A beyond its 0.03 A model 0.4 s on).
+CREEP_MIN_A = 0.25
+CREEP_RATIO = 1.5  # above a weakened winding's 1/0.6 - 1 = 0.67 and a 30 % stronger load's
+CREEP_CONFIRM_S = 0.1
 FROZEN_TAU_S = 2.0
 FROZEN_MIN_STD_A = 0.006
 FROZEN_SMOOTH_S = 0.3
@@ -103,6 +114,7 @@ RUNAWAY_CONFIRM_S = 0.02
 STOP_MARGIN_DEG = 0.5
 STOP_CONFIRM_S = 0.04
 MOTOR_MIN_FAILURE = 0.1  # a 10 % weaker winding: below, model errors (a 5 % q-bar) would do
+MOTOR_SMOOTH_S = 0.2  # a 2-3 Hz swing of the ratio (a probe) attenuated 2.7-3.9 times
 FLOAT_FAILURE = 0.96
 FLOAT_FAILURE_MAX = 1.2  # far above 1 the current opposes the load: not a missing load
 FLOAT_CONFIRM_S = 0.05
@@ -123,8 +135,8 @@ _NONE, _LOSS, _STUCK, _HARD, _FLOAT, _OSC, _MOTOR = (FAULT_CODE[k] for k in FAUL
  _T_STUCK, _T_RUN, _T_STOP, _T_FLOAT, _FSIGN, _OSIGN, _OPEAK, _OPMAX, _OPMIN, _OIMAX, _OIMIN,
  _OSTART, _OCOUNT, _ULO, _OMINH, _OMAXH, _MN, _MSUM, _MMIN, _MMAX, _UHI, _T_CREEP, _RATES,
  _FW, _FX, _FY, _FXX, _FXY, _T_FROZEN, _ANCHOR, _XS, _YS, _DN, _DSUM, _XSUM, _D1, _D2, _D3,
- _X1, _X2, _X3, _NWIN, _D0) = range(55)
-_N_STATE = 55
+ _X1, _X2, _X3, _NWIN, _D0, _MFS, _MES) = range(57)
+_N_STATE = 57
 
 
 @njit(cache=True, nogil=True)
@@ -250,10 +262,19 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
             st[_T_STUCK, i] = 0.0
         # ... or, with an error too small for that (the command hardly moved), the loop's
         # integrator winds the current up against the jam: the same signature, sustained
-        if (ae >= par[26] and nus < par[9] and kap > par[27]
-                and (st[_T_CREEP, i] == 0.0 or st[_FSIGN, i] == sgn)):
+        # (the current beyond the model, towards the command, above CREEP_MIN_A and
+        # CREEP_RATIO times the model current: a healthy, damaged or weakened loop that holds
+        # still carries its load's current, within the plant's offsets and 1/scale)
+        # The excess's own sign is the one held: below CREEP_ERROR_DEG (a few pot steps) the
+        # error's sign is the potentiometer's noise; above, it must agree (towards the
+        # command). Off the stops: a surface pressed onto its stop is held by it.
+        excess = st[_CURF, i] - ik
+        sx = 1.0 if excess >= 0.0 else -1.0
+        if (off_stop and nus < par[9] and abs(excess) > max(par[27], par[42] * abs(ik))
+                and (ae < par[26] or sx == sgn)
+                and (st[_T_CREEP, i] == 0.0 or st[_FSIGN, i] == sx)):
             st[_T_CREEP, i] += dt
-            st[_FSIGN, i] = sgn
+            st[_FSIGN, i] = sx
             if st[_T_CREEP, i] >= par[28] and named == 0.0:
                 named = _STUCK
         else:
@@ -383,23 +404,30 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
             if t_now - st[_OSTART, i] > par[22]:
                 st[_OCOUNT, i] = 0.0
         # motor: more current than the model, steadily, while the loop tracks off its stops
-        # (samples the estimator calls unobservable are skipped, not a reason to restart)
-        if not (tracking and off_stop and abs(st[_CURF, i]) < 0.8 * i0):
+        # (samples the estimator calls unobservable are skipped, not a reason to restart).
+        # The estimate and the tracking error are read smoothed over MOTOR_SMOOTH_S: an
+        # oscillating command (a probe, a manoeuvre) swings the ratio about its mean.
+        am = par[41]
+        st[_MES, i] += am * (ae - st[_MES, i])
+        if math.isfinite(fe):
+            st[_MFS, i] += am * (fe - st[_MFS, i])
+        if not (st[_MES, i] < par[30] and off_stop and abs(st[_CURF, i]) < 0.8 * i0):
             st[_MN, i] = 0.0
         elif observable[i] > 0.5 and math.isfinite(fe):
+            fs = st[_MFS, i]
             if st[_MN, i] == 0.0:
-                st[_MMIN, i] = fe
-                st[_MMAX, i] = fe
+                st[_MMIN, i] = fs
+                st[_MMAX, i] = fs
                 st[_MSUM, i] = 0.0
             st[_MN, i] += 1.0
-            st[_MSUM, i] += fe
-            st[_MMIN, i] = min(st[_MMIN, i], fe)
-            st[_MMAX, i] = max(st[_MMAX, i], fe)
+            st[_MSUM, i] += fs
+            st[_MMIN, i] = min(st[_MMIN, i], fs)
+            st[_MMAX, i] = max(st[_MMAX, i], fs)
             if st[_MN, i] >= n_motor:
                 mean = st[_MSUM, i] / st[_MN, i]
                 spread = st[_MMAX, i] - st[_MMIN, i]
-                if (mean < -thr_motor and spread <= max(max_change, 0.25 * abs(mean))
-                        and named == 0.0):
+                weak = mean < -thr_motor and spread <= max(max_change, 0.25 * abs(mean))
+                if weak and named == 0.0:
                     named = _MOTOR
                 st[_MN, i] = 0.0  # the next window starts
         if named != 0.0:
@@ -452,13 +480,13 @@ class FaultIsolator:
             math.radians(STOP_MARGIN_DEG), STOP_CONFIRM_S, FLOAT_FAILURE, FLOAT_FAILURE_MAX,
             FLOAT_CONFIRM_S, math.radians(OSC_AMPLITUDE_DEG), OSC_CURRENT_A, OSC_MAX_HALF_S,
             OSC_HALF_CYCLES, OBSERVER_TAU_S, math.radians(LOAD_STOP_MARGIN_DEG),
-            math.radians(CREEP_ERROR_DEG), CREEP_CURRENT, CREEP_CONFIRM_S,
+            math.radians(CREEP_ERROR_DEG), CREEP_MIN_A, CREEP_CONFIRM_S,
             1.0 - math.exp(-dt / STILL_RATE_TAU_S), math.radians(TRACKING_ERROR_DEG),
             math.exp(-dt / FROZEN_TAU_S), FROZEN_MIN_STD_A, FROZEN_SLOPE,
             config.min_current_a, FROZEN_CONFIRM_S,
             0.5 / (1.0 - math.exp(-dt / FROZEN_TAU_S)), math.radians(FROZEN_STILL_DEG),
             1.0 - math.exp(-dt / FROZEN_SMOOTH_S), max(1, round(DRIFT_WINDOW_S / dt)),
-            DRIFT_STEP_A],
+            DRIFT_STEP_A, 1.0 - math.exp(-dt / MOTOR_SMOOTH_S), CREEP_RATIO],
             dtype=np.float64)
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray, command_rad: np.ndarray,
