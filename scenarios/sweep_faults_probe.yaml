@@ -1,4 +1,4 @@
-# sweep_faults.yaml with a continuous jam probe: the flight computer adds 0.3 deg at 2 Hz to
+# sweep_faults.yaml with a continuous jam probe: the flight computer adds 0.4 deg at 2 Hz to
 # the elevators' and ailerons' commands all flight long (detector.probe when: always; each
 # left/right pair in antiphase), so a surface jammed where its command rests is seen within a
 # fraction of a period. The rudder is left out: at 2 Hz its inertial current exceeds its
@@ -21,7 +21,7 @@ base:
   sensors: {seed: 0}
   turbulence: none
   detector:
-    probe: {amplitude_deg: 0.3, frequency_hz: 2.0, when: always,
+    probe: {amplitude_deg: 0.4, frequency_hz: 2.0, when: always,
             surfaces: [elevator_left, elevator_right, aileron_left, aileron_right]}
 grid:
   damage[0]:

@@ -7,7 +7,7 @@ pitch and roll rates, each as the largest absolute value after the first second 
 healthy flight's row is the probe's own cost).
 
     python scripts/probe_cost.py [--amplitude-deg 1] [--frequency-hz 2] [--turbulence none]
-    python scripts/probe_cost.py --when always --amplitude-deg 0.3 --frequency-hz 2 \
+    python scripts/probe_cost.py --when always --amplitude-deg 0.4 --frequency-hz 2 \
         --method paper --kind stuck --surface elevator_left \
         --probe-surfaces elevator_left,elevator_right,aileron_left,aileron_right  # jam probe
 """

@@ -117,12 +117,12 @@ def test_a_jam_where_the_command_stays_is_named_from_the_integrators_drift() -> 
 
 JAM_PROBE = {"amplitude_deg": 0.5, "frequency_hz": 3.0, "when": "always"}
 # scenarios/sweep_faults_probe.yaml's probe
-SWEEP_PROBE = {"amplitude_deg": 0.3, "frequency_hz": 2.0, "when": "always",
+SWEEP_PROBE = {"amplitude_deg": 0.4, "frequency_hz": 2.0, "when": "always",
                "surfaces": [s for s in SURFACES if not s.startswith("rudder")]}
 
 
 def test_the_jam_probe_names_a_jam_where_the_command_rests_within_0_3_s() -> None:
-    # the same jam in steady flight with the flight computer's continuous probe (0.3 deg,
+    # the same jam in steady flight with the flight computer's continuous probe (0.4 deg,
     # 2 Hz on elevators and ailerons): the command now leaves the jam within a fraction of a
     # period
     result = fly({"surface": "elevator_left", "kind": "stuck"}, probe=SWEEP_PROBE)
