@@ -400,6 +400,11 @@ class FailureDetector:
                                                                  * self._probe_sin[j])
 
     @property
+    def probing(self) -> np.ndarray | None:
+        """Which surfaces the probe excites this sample (None: no probing configured)."""
+        return self._probe_on if self.probe_rad is not None else None
+
+    @property
     def outputs(self) -> list[tuple[float, int, float, float]]:
         """Graded-output changes so far: (time_s, surface index, accepted value, grade).
         Times count from the first sample."""

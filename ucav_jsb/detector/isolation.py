@@ -57,16 +57,17 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
   and the measured current by OSC_CURRENT_A (a floating surface swings without current),
   OSC_HALF_CYCLES of them in a row of consistent length (ratio <= 1.6), name it: two periods
   after the onset, inside the three the targets allow;
-- ``motor``: the estimator's running failure rate f = 1 - I_meas/I_model, smoothed over
-  MOTOR_SMOOTH_S, is negative (more current than the model for the same deflection: the
-  torque constant is down), below -max(grade_step/2 + hysteresis, MOTOR_MIN_FAILURE), steady
-  within max(max_change, 25 % of |f|), over window_s of observable samples (unobservable
-  ones skipped), tracking (|e| smoothed the same way < TRACKING_ERROR_DEG), off the stops (a
-  stop takes load the current does not carry) and below 0.8 of the stall current
-  throughout. Where a surface's inertial current exceeds its hinge current (the ucav's
-  rudder under a 2 Hz probe), the hinge ratio reads the inertial current the estimator
-  removes at its healthy size, and a weak winding can read as a loss: with a single-tone
-  excitation and no trim load the two scale factors cannot be separated;
+- ``motor``: the estimator's running failure rate f = 1 - I_meas/I_model (under the probe
+  smoothed over MOTOR_SMOOTH_S) is negative (more current than the model for the same
+  deflection: the torque constant is down), below -max(grade_step/2 + hysteresis,
+  MOTOR_MIN_FAILURE), steady within max(max_change, 25 % of |f|), over window_s of
+  observable samples (unobservable ones skipped), tracking (|e|, under the probe smoothed the
+  same way, < TRACKING_ERROR_DEG), off the stops (a stop takes load the current does not
+  carry) and below 0.8 of the stall current throughout. Where a surface's inertial current
+  exceeds its hinge current (the ucav's rudder under a 2 Hz probe), the hinge ratio reads the
+  inertial current the estimator removes at its healthy size, and a weak winding can read as
+  a loss: with a single-tone excitation and no trim load the two scale factors cannot be
+  separated;
 - ``loss``: the estimator's graded output above 0, as today.
 
 Once a kind other than loss is named on a surface it stays (a latched monitor: one output,
@@ -135,8 +136,8 @@ _NONE, _LOSS, _STUCK, _HARD, _FLOAT, _OSC, _MOTOR = (FAULT_CODE[k] for k in FAUL
  _T_STUCK, _T_RUN, _T_STOP, _T_FLOAT, _FSIGN, _OSIGN, _OPEAK, _OPMAX, _OPMIN, _OIMAX, _OIMIN,
  _OSTART, _OCOUNT, _ULO, _OMINH, _OMAXH, _MN, _MSUM, _MMIN, _MMAX, _UHI, _T_CREEP, _RATES,
  _FW, _FX, _FY, _FXX, _FXY, _T_FROZEN, _ANCHOR, _XS, _YS, _DN, _DSUM, _XSUM, _D1, _D2, _D3,
- _X1, _X2, _X3, _NWIN, _D0, _MFS, _MES) = range(57)
-_N_STATE = 57
+ _X1, _X2, _X3, _NWIN, _D0, _MFS, _MES, _MPROBED) = range(58)
+_N_STATE = 58
 
 
 @njit(cache=True, nogil=True)
@@ -153,10 +154,11 @@ def _start_half_cycle(st, i, sign, r, p, t_now):
 
 @njit(cache=True, nogil=True)
 def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est, observable,
-                  grade, meta, par):
+                  grade, probing, meta, par):
     """One sample for every surface. meta rows: travel (rad), no-load rate w0 (rad/s),
     stall current I0 (A), Kp (V/rad), Ki (V/(rad s)), supply (V), R_a (ohm), C_e N (V s/rad),
-    L (H). Returns the new count of naming events (time, surface, code)."""
+    L (H). ``probing``: 1 where the flight computer's probe excites the surface this sample.
+    Returns the new count of naming events (time, surface, code)."""
     dt = par[0]
     a_sig = par[1]
     a_base = par[2]
@@ -405,16 +407,25 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
                 st[_OCOUNT, i] = 0.0
         # motor: more current than the model, steadily, while the loop tracks off its stops
         # (samples the estimator calls unobservable are skipped, not a reason to restart).
-        # The estimate and the tracking error are read smoothed over MOTOR_SMOOTH_S: an
-        # oscillating command (a probe, a manoeuvre) swings the ratio about its mean.
+        # Under the probe the estimate and the tracking error are read smoothed over
+        # MOTOR_SMOOTH_S: the probe swings the ratio about its mean (the inertial current
+        # the estimator removes at its healthy size is 1/scale larger in a weak winding).
+        # Unprobed, the raw spread stays the test: smoothed, a lightly loaded aileron's
+        # ratio under a hinge offset passes it (measured on sweep_uncertainty_robust: 80
+        # motor false alarms smoothed, 2 raw).
         am = par[41]
         st[_MES, i] += am * (ae - st[_MES, i])
         if math.isfinite(fe):
             st[_MFS, i] += am * (fe - st[_MFS, i])
-        if not (st[_MES, i] < par[30] and off_stop and abs(st[_CURF, i]) < 0.8 * i0):
+        probed = probing[i] > 0.5
+        if probed != (st[_MPROBED, i] > 0.5):
+            st[_MN, i] = 0.0  # the probe switched: the window restarts in the other reading
+            st[_MPROBED, i] = 1.0 if probed else 0.0
+        trk = st[_MES, i] < par[30] if probed else tracking
+        if not (trk and off_stop and abs(st[_CURF, i]) < 0.8 * i0):
             st[_MN, i] = 0.0
         elif observable[i] > 0.5 and math.isfinite(fe):
-            fs = st[_MFS, i]
+            fs = st[_MFS, i] if probed else fe
             if st[_MN, i] == 0.0:
                 st[_MMIN, i] = fs
                 st[_MMAX, i] = fs
@@ -457,6 +468,7 @@ class FaultIsolator:
         self.sample_dt_s = dt
         self._st = np.zeros((_N_STATE, n_surfaces))
         self._kinds = np.zeros(n_surfaces)
+        self._probing = np.zeros(n_surfaces)
         self._events = np.zeros((n_surfaces + 1, 3))
         self._n = 0
         self._k = 0
@@ -490,12 +502,16 @@ class FaultIsolator:
             dtype=np.float64)
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray, command_rad: np.ndarray,
-               estimate: dict[str, np.ndarray]) -> np.ndarray:
-        """Consume one sample; returns the (reused) kind codes per surface."""
+               estimate: dict[str, np.ndarray], probing: np.ndarray | None = None
+               ) -> np.ndarray:
+        """Consume one sample; returns the (reused) kind codes per surface. ``probing``: the
+        surfaces the probe excites this sample (None: none)."""
+        if probing is not None:
+            np.copyto(self._probing, probing)
         self._n = _isolate_step(
             self._st, self._kinds, self._events, self._n, self._k, current_a, position_rad,
             command_rad, estimate["current_model_a"], estimate["failure_est"],
-            estimate["observable"], estimate["grade"], self._meta, self._par)
+            estimate["observable"], estimate["grade"], self._probing, self._meta, self._par)
         self._k += 1
         return self._kinds
 
@@ -546,7 +562,8 @@ class DiagnosingDetector:
             # update, before the servo sees the command: the servo's command is the sum
             self._cmd_probed = np.add(command_rad, probe, out=self._cmd_probed)
             command_rad = self._cmd_probed
-        self.isolator.update(current_a, position_rad, command_rad, est)
+        self.isolator.update(current_a, position_rad, command_rad, est,
+                             getattr(self.estimator, "probing", None))
         if self.estimator._n_events != self._seen_est or self.isolator._n != self._seen_iso:
             self._collect()
         return self.view
