@@ -1,16 +1,22 @@
 #!/usr/bin/env python3
 """Detector cost per sample (five surfaces), and the lockstep re-measured with it on.
 
-1. detector_us_per_sample: FailureDetector.update over 20 000 recorded-like samples of a real
-   flight (the samples are captured from a short lockstep run, so the table lookups and
-   filters see realistic values), timed alone.
+1. Per sample, over 20 000 samples of a real flight (captured from a short lockstep run with
+   the flight computer's surface commands, so the table lookups, filters and loop tests see
+   realistic values; read-only arrays, as the lockstep's Sample hands them out), timed alone:
+   - estimator: FailureDetector.update;
+   - isolator: FaultIsolator.update, fed the estimator's outputs of each sample (computed
+     beforehand);
+   - flown detector (detector_us_per_sample): what simulate() flies, built by the same factory
+     (ucav_jsb.api._detector_factory): the estimator, the isolator and the diagnosis stream
+     around them, called as the lockstep calls it.
 2. The lockstep cost per step with and without the detector (same flight, same dt,
    interleaved, setup removed by differencing two durations, best of N), and bare JSBSim,
    in this process.
 
-Last line: detector_us_per_sample=<x> detector_overhead=<fraction> lockstep_ratio=<y>
-where detector_overhead = (lockstep with detector / lockstep without) - 1 and lockstep_ratio is
-the lockstep with the detector against bare JSBSim.
+Last line: detector_us_per_sample=<x> estimator_us_per_sample=<e> detector_overhead=<fraction>
+lockstep_ratio=<y>, where detector_overhead = (lockstep with detector / lockstep without) - 1
+and lockstep_ratio is the lockstep with the detector against bare JSBSim.
 """
 
 from __future__ import annotations
@@ -28,20 +34,36 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bench_lockstep import bare_loop_s, lockstep_loop_s, scenario  # noqa: E402
 
 from ucav_jsb.aircraft import aircraft_root  # noqa: E402
-from ucav_jsb.api import simulate  # noqa: E402
+from ucav_jsb.api import _detector_factory, simulate  # noqa: E402
 from ucav_jsb.detector import DetectorConfig, FailureDetector, OnboardModel  # noqa: E402
+from ucav_jsb.detector.isolation import FaultIsolator  # noqa: E402
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 def captured_samples(n: int):
-    """Samples of a real flight, captured by simulate's per-sample callback."""
-    got = []
+    """Samples of a real flight and the flight computer's command at each, captured by
+    simulate's per-sample callback and its step hook (called after it, same step)."""
+    got, cmds = [], []
 
     def capture(s, _outputs):
         if len(got) < n:
-            got.append(s.copy())
+            c = s.copy()
+            for name in ("current_a", "position_rad", "flight_state", "pitot_pa"):
+                _read_only(getattr(c, name))
+            got.append(c)
 
-    simulate(scenario(n * 0.001 + 0.01, 0.001, False), detector=False, on_sample=capture)
-    return got
+    def hook(ctl):
+        if len(cmds) < len(got):
+            cmds.append(_read_only(np.array(ctl.command_rad)))
+        return False
+
+    simulate(scenario(n * 0.001 + 0.01, 0.001, False), detector=False, on_sample=capture,
+             step_hook=hook)
+    return got, cmds
 
 
 def detector_us(samples, repeats: int, method: str = "paper") -> float:
@@ -57,6 +79,38 @@ def detector_us(samples, repeats: int, method: str = "paper") -> float:
     return best * 1e6
 
 
+def isolator_us(samples, cmds, repeats: int, method: str = "paper") -> float:
+    model = OnboardModel.from_aircraft(aircraft_root() / "ucav")
+    cfg = DetectorConfig(method=method)
+    det = FailureDetector(cfg, model, 0.001)
+    estimates = [{k: v.copy() for k, v in
+                  det.update(s.current_a, s.position_rad, s.flight_state).items()}
+                 for s in samples]
+    best = np.inf
+    for _ in range(repeats):
+        iso = FaultIsolator(cfg, model, 0.001)
+        iso.update(samples[0].current_a, samples[0].position_rad, cmds[0], estimates[0])
+        t0 = time.perf_counter()
+        for s, c, e in zip(samples, cmds, estimates):
+            iso.update(s.current_a, s.position_rad, c, e)
+        best = min(best, (time.perf_counter() - t0) / len(samples))
+    return best * 1e6
+
+
+def flown_detector_us(samples, cmds, repeats: int, method: str = "paper") -> float:
+    sc = scenario(1.0, 0.001, True, method)
+    factory = _detector_factory(sc)
+    best = np.inf
+    for _ in range(repeats):
+        det = factory(sc, sc.sensors, 0.001)
+        det.update(samples[0], cmds[0])
+        t0 = time.perf_counter()
+        for s, c in zip(samples, cmds):
+            det.update(s, c)
+        best = min(best, (time.perf_counter() - t0) / len(samples))
+    return best * 1e6
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0)
@@ -65,8 +119,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     dt = 0.001
     n = round(args.duration / dt)
-    samples = captured_samples(20000)
-    us = detector_us(samples, args.repeats, args.method)
+    samples, cmds = captured_samples(20000)
+    est = detector_us(samples, args.repeats, args.method)
+    iso = isolator_us(samples, cmds, args.repeats, args.method)
+    us = flown_detector_us(samples, cmds, args.repeats, args.method)
     lockstep_loop_s(0.5, dt, True, args.method)  # warm up the compiled kernels
     bare, off, on = [], [], []
     for _ in range(args.repeats):
@@ -75,12 +131,14 @@ def main(argv=None) -> int:
         on.append(lockstep_loop_s(args.duration, dt, True, args.method))
     b, lo, ld = min(bare), min(off), min(on)
     print(f"method {args.method}")
-    print(f"detector alone:            {us:7.2f} us/sample")
+    print(f"estimator alone:           {est:7.2f} us/sample")
+    print(f"isolator alone:            {iso:7.2f} us/sample")
+    print(f"flown detector alone:      {us:7.2f} us/sample")
     print(f"bare JSBSim:               {b / n * 1e6:7.2f} us/step")
     print(f"lockstep without detector: {lo / n * 1e6:7.2f} us/step")
     print(f"lockstep with detector:    {ld / n * 1e6:7.2f} us/step")
-    print(f"detector_us_per_sample={us:.2f} detector_overhead={ld / lo - 1:.3f} "
-          f"lockstep_ratio={ld / b:.2f}")
+    print(f"detector_us_per_sample={us:.2f} estimator_us_per_sample={est:.2f} "
+          f"detector_overhead={ld / lo - 1:.3f} lockstep_ratio={ld / b:.2f}")
     return 0
 
 
