@@ -293,7 +293,7 @@ class FailureDetector:
                                [m.j_eq_kgm2 for m in model.motors]], dtype=np.float64)
         self._robust = config.method == "robust"
         if self._robust:
-            from .robust import N_STATE, robust_parameters, robust_step
+            from .robust import N_STATE, robust_parameters
 
             self._st = np.zeros((N_STATE, n_surfaces))
             self._par = robust_parameters(config, self._par, self.sample_dt_s)
@@ -302,7 +302,6 @@ class FailureDetector:
                                [m.ra_ohm for m in model.motors],
                                [m.ce_v_s_per_rad for m in model.motors]])
             self._meta = np.vstack([self._meta, design])
-            self._step = robust_step
         self.probe_rad = None
         pc = config.probe
         if pc is not None:
@@ -323,6 +322,15 @@ class FailureDetector:
             self._probe_on = np.zeros(n_surfaces, dtype=bool)
         # q-bar source and this sample's pressures, handed to the kernels in one array
         self._air = np.array([float(QBAR_SOURCES.index(config.qbar_source)), np.nan, np.nan])
+        from . import bundles
+
+        # the arrays every sample's kernel call needs, in one buffer (see bundles); the
+        # attributes become views of it, the model's tables are copied in
+        self._buf, (self._st, self._ring, self._out, self._air, _, _, _, self._meta,
+                    self._par) = bundles.pack([
+                        self._st, self._ring, self._out, self._air, model.delta_deg,
+                        model.flow_deg, model.ch, self._meta, self._par])
+        self._kernel = bundles.robust_sample if self._robust else bundles.paper_sample
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3]}
 
@@ -332,7 +340,17 @@ class FailureDetector:
         """Consume one sample (SI; ``pitot_pa`` the measured static and total pressure,
         needed with ``qbar_source: pitot``). Returns views of this sample's outputs per
         surface (reused buffers: copy to keep)."""
-        m = self.model
+        self._prepare(pitot_pa)
+        self._n_events = self._kernel(self._buf, self._events, self._n_events, self._k,
+                                      current_a, position_rad, flight_state)
+        if self.probe_rad is not None:
+            self._probe_step()
+        self._k += 1
+        return self.view
+
+    def _prepare(self, pitot_pa: np.ndarray | None) -> None:
+        """Before a sample's kernel call: this sample's pressures in, and room in the output
+        log for the outputs it may add."""
         air = self._air
         if air[0] == 1.0:
             if pitot_pa is None:
@@ -345,20 +363,6 @@ class FailureDetector:
             grown = np.zeros((max(2 * self._events.shape[0], need), 4))
             grown[:self._n_events] = self._events[:self._n_events]
             self._events = grown
-        if self._robust:
-            self._n_events = self._step(
-                self._st, self._out, self._events, self._n_events, self._k, current_a,
-                position_rad, flight_state, air, m.delta_deg, m.flow_deg, m.ch, self._meta,
-                self._par)
-        else:
-            self._n_events = _detector_step(
-                self._st, self._ring, self._out, self._events, self._n_events, self._k,
-                current_a, position_rad, flight_state, air, m.delta_deg, m.flow_deg, m.ch,
-                self._meta, self._par)
-        if self.probe_rad is not None:
-            self._probe_step()
-        self._k += 1
-        return self.view
 
     def _probe_step(self) -> None:
         """Probe a surface while the slow mean of its model current (the probe's own

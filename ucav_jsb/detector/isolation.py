@@ -460,14 +460,21 @@ class FaultIsolator:
             1.0 - math.exp(-dt / FROZEN_SMOOTH_S), max(1, round(DRIFT_WINDOW_S / dt)),
             DRIFT_STEP_A],
             dtype=np.float64)
+        from .bundles import isolate_sample, pack
+
+        # the arrays every sample's kernel call needs, in one buffer (see bundles); the
+        # attributes become views of it
+        self._buf, (self._st, self._kinds, self._events, self._meta, self._par) = pack(
+            [self._st, self._kinds, self._events, self._meta, self._par])
+        self._kernel = isolate_sample
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray, command_rad: np.ndarray,
                estimate: dict[str, np.ndarray]) -> np.ndarray:
         """Consume one sample; returns the (reused) kind codes per surface."""
-        self._n = _isolate_step(
-            self._st, self._kinds, self._events, self._n, self._k, current_a, position_rad,
-            command_rad, estimate["current_model_a"], estimate["failure_est"],
-            estimate["observable"], estimate["grade"], self._meta, self._par)
+        self._n = self._kernel(
+            self._buf, self._n, self._k, current_a, position_rad, command_rad,
+            estimate["current_model_a"], estimate["failure_est"], estimate["observable"],
+            estimate["grade"])
         self._k += 1
         return self._kinds
 
@@ -507,19 +514,39 @@ class DiagnosingDetector:
         self._cmd_probed: np.ndarray | None = None  # the servo's command while probing
         self.view = dict(estimator.view)
         self.view["fault_kind"] = isolator._kinds
+        # Both kernels in one compiled call per sample (see bundles), for this package's
+        # estimator when it does not probe (the probe's offset is set between the two).
+        self._flown = None
+        from .estimator import FailureDetector
+
+        if (isinstance(estimator, FailureDetector) and estimator.probe_rad is None
+                and isinstance(isolator, FaultIsolator)):
+            from . import bundles
+
+            self._flown = bundles.flown_robust if estimator._robust else bundles.flown_paper
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray, command_rad: np.ndarray,
                flight_state: np.ndarray, pitot_pa: np.ndarray | None = None
                ) -> dict[str, np.ndarray]:
-        est = self.estimator.update(current_a, position_rad, flight_state, pitot_pa)
-        probe = self.probe_rad
-        if probe is not None:
-            # an estimator that probes has the command path add its offset, set in this
-            # update, before the servo sees the command: the servo's command is the sum
-            self._cmd_probed = np.add(command_rad, probe, out=self._cmd_probed)
-            command_rad = self._cmd_probed
-        self.isolator.update(current_a, position_rad, command_rad, est)
-        if self.estimator._n_events != self._seen_est or self.isolator._n != self._seen_iso:
+        estimator, isolator = self.estimator, self.isolator
+        if self._flown is not None:
+            estimator._prepare(pitot_pa)
+            estimator._n_events, isolator._n = self._flown(
+                estimator._buf, isolator._buf, estimator._events, estimator._n_events,
+                isolator._n, estimator._k, isolator._k, current_a, position_rad, command_rad,
+                flight_state)
+            estimator._k += 1
+            isolator._k += 1
+        else:
+            est = estimator.update(current_a, position_rad, flight_state, pitot_pa)
+            probe = self.probe_rad
+            if probe is not None:
+                # an estimator that probes has the command path add its offset, set in this
+                # update, before the servo sees the command: the servo's command is the sum
+                self._cmd_probed = np.add(command_rad, probe, out=self._cmd_probed)
+                command_rad = self._cmd_probed
+            isolator.update(current_a, position_rad, command_rad, est)
+        if estimator._n_events != self._seen_est or isolator._n != self._seen_iso:
             self._collect()
         return self.view
 

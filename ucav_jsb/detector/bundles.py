@@ -1,0 +1,118 @@
+"""Fewer arguments per compiled call: the detector's own arrays packed in one buffer each.
+
+The detector runs once per sensor sample, called from Python, and its kernels take a dozen
+arrays each (state, buffers, tables, parameters). Each array argument of a compiled call is
+typed and unboxed on every call (measured on this machine: about 0.05 us each beyond a fixed
+0.15 us per call; the arithmetic of a sample is of the same order). So the arrays that live
+as long as the detector are laid out at construction in one float64 buffer per object, the
+estimator's and the isolator's; the objects keep views of it under their old names (what
+Python reads or writes in them, outputs, probe state, the isolator's restart and latch, is
+what the kernels see), and a kernel call passes that buffer, the counters and the sample's own
+signals. (A structref holding the arrays was measured too: it is typed through Python on every
+call, about 0.45 us, no cheaper than the arrays it saves.)
+
+The kernels here rebuild the views from the buffer's header and call the estimator's and the
+isolator's kernels unchanged; ``flown_paper`` / ``flown_robust`` run both for one sample, in the
+order the separate calls had (the estimator, then the isolator on the estimator's outputs of
+this sample).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .estimator import _detector_step
+from .isolation import _isolate_step
+from .robust import robust_step
+
+_HEAD = 4  # header entries per packed array: offset, then up to three dimensions
+
+# Slots of the estimator's buffer (FailureDetector) and of the isolator's (FaultIsolator)
+E_STATE, E_RING, E_OUT, E_AIR, E_DELTA, E_FLOW, E_CH, E_META, E_PAR = range(9)
+I_STATE, I_KINDS, I_LOG, I_META, I_PAR = range(5)
+
+
+def pack(arrays: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """One float64 buffer: a header of the arrays' layout, then copies of them (float64, at
+    most 3 dimensions); and views of it shaped as the arrays, in order."""
+    arrays = [np.asarray(a) for a in arrays]
+    for a in arrays:
+        if a.ndim > 3 or a.dtype != np.float64:
+            raise ValueError(f"cannot pack an array of {a.ndim} dimensions, {a.dtype}")
+    head = _HEAD * len(arrays)
+    buf = np.zeros(head + sum(a.size for a in arrays))
+    views = []
+    off = head
+    for j, a in enumerate(arrays):
+        buf[_HEAD * j:_HEAD * (j + 1)] = (off, *a.shape, *(0,) * (3 - a.ndim))
+        v = buf[off:off + a.size].reshape(a.shape)
+        v[...] = a
+        views.append(v)
+        off += a.size
+    return buf, views
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _v1(buf, j):
+    o = int(buf[_HEAD * j])
+    return buf[o:o + int(buf[_HEAD * j + 1])]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _v2(buf, j):
+    o = int(buf[_HEAD * j])
+    a = int(buf[_HEAD * j + 1])
+    b = int(buf[_HEAD * j + 2])
+    return buf[o:o + a * b].reshape((a, b))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _v3(buf, j):
+    o = int(buf[_HEAD * j])
+    a = int(buf[_HEAD * j + 1])
+    b = int(buf[_HEAD * j + 2])
+    c = int(buf[_HEAD * j + 3])
+    return buf[o:o + a * b * c].reshape((a, b, c))
+
+
+@njit(cache=True, nogil=True)
+def paper_sample(eb, events, n_events, k, cur, pos, fs):
+    """The paper method's kernel on one sample; returns the new output count."""
+    return _detector_step(_v2(eb, E_STATE), _v3(eb, E_RING), _v2(eb, E_OUT), events,
+                          n_events, k, cur, pos, fs, _v1(eb, E_AIR), _v2(eb, E_DELTA),
+                          _v2(eb, E_FLOW), _v3(eb, E_CH), _v2(eb, E_META), _v1(eb, E_PAR))
+
+
+@njit(cache=True, nogil=True)
+def robust_sample(eb, events, n_events, k, cur, pos, fs):
+    """The robust method's kernel on one sample; returns the new output count."""
+    return robust_step(_v2(eb, E_STATE), _v2(eb, E_OUT), events, n_events, k, cur, pos, fs,
+                       _v1(eb, E_AIR), _v2(eb, E_DELTA), _v2(eb, E_FLOW), _v3(eb, E_CH),
+                       _v2(eb, E_META), _v1(eb, E_PAR))
+
+
+@njit(cache=True, nogil=True)
+def isolate_sample(ib, n, k, cur, pos, cmd, i_model, f_est, observable, grade):
+    """The isolator's kernel on one sample; returns the new naming count."""
+    return _isolate_step(_v2(ib, I_STATE), _v1(ib, I_KINDS), _v2(ib, I_LOG), n, k, cur, pos,
+                         cmd, i_model, f_est, observable, grade, _v2(ib, I_META),
+                         _v1(ib, I_PAR))
+
+
+@njit(cache=True, nogil=True)
+def flown_paper(eb, ib, events, n_est, n_iso, k_est, k_iso, cur, pos, cmd, fs):
+    """Estimator (paper) then isolator on one sample; returns both new counts."""
+    n_est = paper_sample(eb, events, n_est, k_est, cur, pos, fs)
+    out = _v2(eb, E_OUT)  # rows: current_model_a, failure_est, grade, observable
+    return n_est, isolate_sample(ib, n_iso, k_iso, cur, pos, cmd, out[0], out[1], out[3],
+                                 out[2])
+
+
+@njit(cache=True, nogil=True)
+def flown_robust(eb, ib, events, n_est, n_iso, k_est, k_iso, cur, pos, cmd, fs):
+    """Estimator (robust) then isolator on one sample; returns both new counts."""
+    n_est = robust_sample(eb, events, n_est, k_est, cur, pos, fs)
+    out = _v2(eb, E_OUT)
+    return n_est, isolate_sample(ib, n_iso, k_iso, cur, pos, cmd, out[0], out[1], out[3],
+                                 out[2])
