@@ -52,7 +52,7 @@ def pitot_qbar(static_pa: float, total_pa: float) -> float:
     return 0.5 * GAMMA * static_pa * m * m
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def onboard_qbar(fs, air) -> float:
     """The onboard model's q-bar (Pa): air = (source, p_static, p_total), source 0 for the ISA
     at the measured altitude and true airspeed (fs[0], fs[1]), 1 for the pitot-static probe."""

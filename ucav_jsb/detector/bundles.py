@@ -15,6 +15,11 @@ The kernels here rebuild the views from the buffer's header and call the estimat
 isolator's kernels unchanged; ``flown_paper`` / ``flown_robust`` run both for one sample, in the
 order the separate calls had (the estimator, then the isolator on the estimator's outputs of
 this sample).
+
+Numba's cache keys a compiled function on its own file only, and the code of the kernels it
+calls is compiled into it: after an edit of estimator.py, robust.py, isolation.py, airdata.py
+or isa.py these kernels (like robust_step after an edit of estimator.py) keep running the old
+code until their cache entries go: delete ucav_jsb/detector/__pycache__/*.nbi and *.nbc.
 """
 
 from __future__ import annotations

@@ -60,7 +60,7 @@ _PI1, _PH1, _PD1 = 16, 18, 20  # first sections of the 4th-order filters (2 rows
 _N_STATE = 22
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _bracket(grid, n, x):
     """Index of the interval of grid[:n] holding x and the fraction into it, clamped at the
     ends as JSBSim's tables are."""
@@ -74,7 +74,7 @@ def _bracket(grid, n, x):
     return j, (x - grid[j]) / (grid[j + 1] - grid[j])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _lookup(i, d, f, delta, flow, nd, nf, ch):
     """Bilinear interpolation in surface i's table (nd rows, nf columns)."""
     r0, tr = _bracket(delta[i], nd, d)
@@ -85,7 +85,7 @@ def _lookup(i, d, f, delta, flow, nd, nf, ch):
     return a + (b - a) * tc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
     """One exact-ZOH second-order low-pass section on state rows r, r+1 of column i.
     Returns the new output, the new rate and the rate before the step."""
@@ -97,7 +97,7 @@ def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
     return y1, y2, x2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, delta, flow, ch,
                meta, par, order4):
     """Steps 1-3 for surface i, shared by every method: the onboard model's healthy hinge
