@@ -322,6 +322,7 @@ class FailureDetector:
             self._probe_on = np.zeros(n_surfaces, dtype=bool)
         # q-bar source and this sample's pressures, handed to the kernels in one array
         self._air = np.array([float(QBAR_SOURCES.index(config.qbar_source)), np.nan, np.nan])
+        self._pitot = config.qbar_source == "pitot"
         from . import bundles
 
         # the arrays every sample's kernel call needs, in one buffer (see bundles); the
@@ -333,6 +334,8 @@ class FailureDetector:
         self._kernel = bundles.robust_sample if self._robust else bundles.paper_sample
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3]}
+        # outputs the log can take beyond _n_events with room for a whole sample's
+        self._room = self._events.shape[0] - n_surfaces
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray,
                flight_state: np.ndarray, pitot_pa: np.ndarray | None = None
@@ -340,7 +343,8 @@ class FailureDetector:
         """Consume one sample (SI; ``pitot_pa`` the measured static and total pressure,
         needed with ``qbar_source: pitot``). Returns views of this sample's outputs per
         surface (reused buffers: copy to keep)."""
-        self._prepare(pitot_pa)
+        if self._pitot or self._n_events > self._room:
+            self._prepare(pitot_pa)
         self._n_events = self._kernel(self._buf, self._events, self._n_events, self._k,
                                       current_a, position_rad, flight_state)
         if self.probe_rad is not None:
@@ -349,20 +353,21 @@ class FailureDetector:
         return self.view
 
     def _prepare(self, pitot_pa: np.ndarray | None) -> None:
-        """Before a sample's kernel call: this sample's pressures in, and room in the output
-        log for the outputs it may add."""
-        air = self._air
-        if air[0] == 1.0:
+        """Before a sample's kernel call, when the q-bar is the pitot's or the output log
+        may be full: this sample's pressures in, and room for the outputs it may add."""
+        if self._pitot:
             if pitot_pa is None:
                 raise ValueError("qbar_source 'pitot' needs the sample's pitot_pa")
-            air[1] = pitot_pa[0]
-            air[2] = pitot_pa[1]
-        need = self._n_events + self._out.shape[1]
+            self._air[1] = pitot_pa[0]
+            self._air[2] = pitot_pa[1]
+        n_s = self._out.shape[1]
+        need = self._n_events + n_s
         if need > self._events.shape[0]:
             # one sample adds at most one output per surface: grow, never drop one
             grown = np.zeros((max(2 * self._events.shape[0], need), 4))
             grown[:self._n_events] = self._events[:self._n_events]
             self._events = grown
+            self._room = grown.shape[0] - n_s
 
     def _probe_step(self) -> None:
         """Probe a surface while the slow mean of its model current (the probe's own

@@ -530,7 +530,8 @@ class DiagnosingDetector:
                ) -> dict[str, np.ndarray]:
         estimator, isolator = self.estimator, self.isolator
         if self._flown is not None:
-            estimator._prepare(pitot_pa)
+            if estimator._pitot or estimator._n_events > estimator._room:
+                estimator._prepare(pitot_pa)
             estimator._n_events, isolator._n = self._flown(
                 estimator._buf, isolator._buf, estimator._events, estimator._n_events,
                 isolator._n, estimator._k, isolator._k, current_a, position_rad, command_rad,

@@ -78,7 +78,7 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         r.offset_excitation_a, r.resolve_step]])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _affine(n, sx, sy, sxx, sxy, min_std_a):
     """Least-squares y = a x + b from the sums, or (nan, nan) while x has spread less than
     min_std_a: without excitation an offset and a slope cannot be told apart."""
