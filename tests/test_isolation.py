@@ -176,3 +176,74 @@ def test_a_loss_on_a_slow_loaded_servo_is_not_read_as_a_jam_after_its_grade() ->
     assert ev["detected_grade"] == pytest.approx(0.3)
     assert [(o["surface"], o["kind"]) for o in r.summary["detector_outputs"]] == [
         ("drag_rudder_right", "loss")]
+
+
+@pytest.fixture(scope="module")
+def recorded_flight():
+    """A loss and an oscillation at 3 s (elevator, aileron), flown without a detector: every
+    sensor sample and the flight computer's command at it."""
+    scenario = ucav_jsb.load_scenario({
+        "aircraft": "ucav", "duration_s": 5.0,
+        "initial": {"altitude_m": 3000.0, "airspeed_mps": 180.0, "heading_deg": 0.0},
+        "damage": [{"at_s": AT_S, "surface": "elevator_left", "kind": "loss",
+                    "failure_rate": 0.4},
+                   {"at_s": AT_S, "surface": "aileron_left", "kind": "oscillatory",
+                    "amplitude_deg": 2.0, "frequency_hz": 3.0}],
+        "sensors": {"seed": 0}, "turbulence": "none"})
+    samples, commands = [], []
+
+    def capture(sample, _outputs):
+        samples.append(sample.copy())
+
+    def command(ctl):  # called after capture, the same step
+        if len(commands) < len(samples):
+            commands.append(np.array(ctl.command_rad))
+        return False
+
+    ucav_jsb.simulate(scenario, detector=False, on_sample=capture, step_hook=command)
+    return scenario, samples, commands
+
+
+@pytest.mark.parametrize("method", ["paper", "robust"])
+def test_one_compiled_call_per_sample_gives_the_separate_calls_outputs(recorded_flight,
+                                                                       method) -> None:
+    """DiagnosingDetector runs estimator and isolator in one compiled call per sample
+    (ucav_jsb/detector/bundles.py) when its estimator is this package's and does not probe.
+    Fed the same samples, the same detector with the estimator behind a plain object (so the
+    diagnosis calls the estimator's and the isolator's own updates one after the other) must
+    give the same outputs bit for bit, every sample."""
+    from ucav_jsb.api import _detector_factory
+
+    scenario, samples, commands = recorded_flight
+    scenario = scenario.model_copy(
+        update={"detector": scenario.detector.model_copy(update={"method": method})})
+    factory = _detector_factory(scenario)
+    one_call = factory(scenario, scenario.sensors, scenario.dt_s).det
+
+    class Plain:
+        def __init__(self, est):
+            self.est, self.view, self.probe_rad = est, est.view, None
+
+        def update(self, *args):
+            return self.est.update(*args)
+
+        @property
+        def outputs(self):
+            return self.est.outputs
+
+        @property
+        def _n_events(self):
+            return self.est._n_events
+
+    two = factory(scenario, scenario.sensors, scenario.dt_s).det
+    separate = DiagnosingDetector(Plain(two.estimator), two.isolator)
+    for s, c in zip(samples, commands):
+        a = one_call.update(s.current_a, s.position_rad, c, s.flight_state, s.pitot_pa)
+        b = separate.update(s.current_a, s.position_rad, c, s.flight_state, s.pitot_pa)
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert one_call.estimator.outputs == two.estimator.outputs
+    assert one_call.isolator.events == two.isolator.events
+    assert one_call.outputs == separate.outputs
+    kinds = {c for *_, c in one_call.outputs}
+    assert {FAULT_CODE["loss"], FAULT_CODE["oscillatory"]} <= kinds  # both paths exercised
