@@ -334,7 +334,7 @@ class FailureDetector:
         self._kernel = bundles.robust_sample if self._robust else bundles.paper_sample
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3]}
-        # outputs the log can take beyond _n_events with room for a whole sample's
+        # beyond this many outputs the log may lack room for one more sample's (_prepare)
         self._room = self._events.shape[0] - n_surfaces
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray,
