@@ -60,7 +60,7 @@ _PI1, _PH1, _PD1 = 16, 18, 20  # first sections of the 4th-order filters (2 rows
 _N_STATE = 22
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _bracket(grid, n, x):
     """Index of the interval of grid[:n] holding x and the fraction into it, clamped at the
     ends as JSBSim's tables are."""
@@ -74,7 +74,7 @@ def _bracket(grid, n, x):
     return j, (x - grid[j]) / (grid[j + 1] - grid[j])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _lookup(i, d, f, delta, flow, nd, nf, ch):
     """Bilinear interpolation in surface i's table (nd rows, nf columns)."""
     r0, tr = _bracket(delta[i], nd, d)
@@ -85,7 +85,7 @@ def _lookup(i, d, f, delta, flow, nd, nf, ch):
     return a + (b - a) * tc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
     """One exact-ZOH second-order low-pass section on state rows r, r+1 of column i.
     Returns the new output, the new rate and the rate before the step."""
@@ -97,7 +97,7 @@ def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
     return y1, y2, x2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, delta, flow, ch,
                meta, par, order4):
     """Steps 1-3 for surface i, shared by every method: the onboard model's healthy hinge
@@ -293,7 +293,7 @@ class FailureDetector:
                                [m.j_eq_kgm2 for m in model.motors]], dtype=np.float64)
         self._robust = config.method == "robust"
         if self._robust:
-            from .robust import N_STATE, robust_parameters, robust_step
+            from .robust import N_STATE, robust_parameters
 
             self._st = np.zeros((N_STATE, n_surfaces))
             self._par = robust_parameters(config, self._par, self.sample_dt_s)
@@ -302,7 +302,6 @@ class FailureDetector:
                                [m.ra_ohm for m in model.motors],
                                [m.ce_v_s_per_rad for m in model.motors]])
             self._meta = np.vstack([self._meta, design])
-            self._step = robust_step
         self.probe_rad = None
         pc = config.probe
         if pc is not None:
@@ -337,8 +336,20 @@ class FailureDetector:
             self._probe_on = np.zeros(n_surfaces, dtype=bool)
         # q-bar source and this sample's pressures, handed to the kernels in one array
         self._air = np.array([float(QBAR_SOURCES.index(config.qbar_source)), np.nan, np.nan])
+        self._pitot = config.qbar_source == "pitot"
+        from . import bundles
+
+        # the arrays every sample's kernel call needs, in one buffer (see bundles); the
+        # attributes become views of it, the model's tables are copied in
+        self._buf, (self._st, self._ring, self._out, self._air, _, _, _, self._meta,
+                    self._par) = bundles.pack([
+                        self._st, self._ring, self._out, self._air, model.delta_deg,
+                        model.flow_deg, model.ch, self._meta, self._par])
+        self._kernel = bundles.robust_sample if self._robust else bundles.paper_sample
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3]}
+        # beyond this many outputs the log may lack room for one more sample's (_prepare)
+        self._room = self._events.shape[0] - n_surfaces
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray,
                flight_state: np.ndarray, pitot_pa: np.ndarray | None = None
@@ -346,33 +357,31 @@ class FailureDetector:
         """Consume one sample (SI; ``pitot_pa`` the measured static and total pressure,
         needed with ``qbar_source: pitot``). Returns views of this sample's outputs per
         surface (reused buffers: copy to keep)."""
-        m = self.model
-        air = self._air
-        if air[0] == 1.0:
+        if self._pitot or self._n_events > self._room:
+            self._prepare(pitot_pa)
+        self._n_events = self._kernel(self._buf, self._events, self._n_events, self._k,
+                                      current_a, position_rad, flight_state)
+        if self.probe_rad is not None:
+            self._probe_step()
+        self._k += 1
+        return self.view
+
+    def _prepare(self, pitot_pa: np.ndarray | None) -> None:
+        """Before a sample's kernel call, when the q-bar is the pitot's or the output log
+        may be full: this sample's pressures in, and room for the outputs it may add."""
+        if self._pitot:
             if pitot_pa is None:
                 raise ValueError("qbar_source 'pitot' needs the sample's pitot_pa")
-            air[1] = pitot_pa[0]
-            air[2] = pitot_pa[1]
-        need = self._n_events + self._out.shape[1]
+            self._air[1] = pitot_pa[0]
+            self._air[2] = pitot_pa[1]
+        n_s = self._out.shape[1]
+        need = self._n_events + n_s
         if need > self._events.shape[0]:
             # one sample adds at most one output per surface: grow, never drop one
             grown = np.zeros((max(2 * self._events.shape[0], need), 4))
             grown[:self._n_events] = self._events[:self._n_events]
             self._events = grown
-        if self._robust:
-            self._n_events = self._step(
-                self._st, self._out, self._events, self._n_events, self._k, current_a,
-                position_rad, flight_state, air, m.delta_deg, m.flow_deg, m.ch, self._meta,
-                self._par)
-        else:
-            self._n_events = _detector_step(
-                self._st, self._ring, self._out, self._events, self._n_events, self._k,
-                current_a, position_rad, flight_state, air, m.delta_deg, m.flow_deg, m.ch,
-                self._meta, self._par)
-        if self.probe_rad is not None:
-            self._probe_step()
-        self._k += 1
-        return self.view
+            self._room = grown.shape[0] - n_s
 
     def _probe_step(self) -> None:
         """Probe a surface while the slow mean of its model current (the probe's own
