@@ -616,3 +616,25 @@ def test_output_log_grows_instead_of_dropping(captured_run, monkeypatch) -> None
     assert len(big_outputs) >= 1
     assert small_outputs == big_outputs
     assert np.array_equal(small, big, equal_nan=True)
+
+
+def test_the_numba_cache_is_dropped_when_any_detector_source_changes(tmp_path) -> None:
+    """Numba keys a cached kernel on its own file; a kernel compiled with a callee from
+    another file would run the callee's old code after an edit. The package drops its cached
+    kernels whenever any of its sources differs from what the cache was built from."""
+    from ucav_jsb.detector.jitcache import drop_stale_cache
+
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "b.py").write_text("y = 2\n")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    (cache / "b.kernel-1.py311.nbi").write_text("index")
+    (cache / "b.kernel-1.py311.1.nbc").write_text("code")
+    assert drop_stale_cache(tmp_path)  # first sight: no stamp, whatever is there goes
+    assert not list(cache.glob("*.nb?"))
+    (cache / "b.kernel-1.py311.nbi").write_text("index")  # numba rebuilds
+    assert not drop_stale_cache(tmp_path)  # unchanged sources: the cache stays
+    assert (cache / "b.kernel-1.py311.nbi").exists()
+    (tmp_path / "a.py").write_text("x = 3\n")  # an edit of the *other* file
+    assert drop_stale_cache(tmp_path)
+    assert not (cache / "b.kernel-1.py311.nbi").exists()

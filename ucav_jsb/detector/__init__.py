@@ -11,6 +11,9 @@ import importlib
 from typing import Any
 
 from .config import DetectorConfig, ModelError
+from .jitcache import drop_stale_cache
+
+drop_stale_cache()
 
 __all__ = ["DetectorConfig", "ModelError", "FailureDetector",
            "OnboardModel", "isa", "isa_density"]

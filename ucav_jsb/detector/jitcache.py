@@ -1,0 +1,43 @@
+"""Numba's on-disk cache, kept honest across the detector's files.
+
+Numba keys a cached kernel on its own source file only, while the code of every kernel it
+calls (the front end of estimator.py in robust_step, every kernel in bundles.py) is compiled
+into it: after an edit of a callee's file the caller's cache entry would go on running the old
+code. So, at the package's import, a digest of all the detector's sources is compared with
+the one the cache was built from; when they differ, every cached detector kernel is dropped
+and compiles afresh. An installed, unedited package pays one file read of its sources.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+_HERE = Path(__file__).resolve().parent
+_STAMP = "detector-sources.sha256"
+
+
+def drop_stale_cache(here: Path = _HERE) -> bool:
+    """Remove the package's numba cache files if its sources changed since they were built;
+    returns True when it removed them. A cache directory that cannot be written is left as
+    it is (numba then keeps its own per-user cache, which a source edit is not expected in)."""
+    digest = hashlib.sha256()
+    for p in sorted(here.glob("*.py")):
+        digest.update(p.name.encode())
+        digest.update(p.read_bytes())
+    want = digest.hexdigest()
+    cache = here / "__pycache__"
+    stamp = cache / _STAMP
+    try:
+        if stamp.read_text() == want:
+            return False
+    except OSError:
+        pass
+    try:
+        for f in [*cache.glob("*.nbi"), *cache.glob("*.nbc")]:
+            f.unlink()
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(want)
+    except OSError:
+        return False
+    return True
