@@ -73,12 +73,27 @@ class RobustConfig(StrictModel):
         0.01, description="CUSUM alarm level, in deviation x seconds [s], 0.0001 to 1."
     )
     accept_s: Annotated[Quantity, _Range(0.005, 2.0, unit="s")] = Field(
-        0.1, description="How long the estimate must stay inside the acceptance band after a "
-        "detected change before it is graded [s], 0.005 to 2."
+        0.04, description="Shortest time the estimate must stay inside the acceptance band "
+        "before a detected change is graded (longer when its noise asks for it, see "
+        "accept_tau_s) [s], 0.005 to 2."
     )
     accept_band: Annotated[Quantity, _Range(0.001, 0.5)] = Field(
-        0.015, description="Half-width of the acceptance band (floor; 3 sigma of the "
-        "measured estimate noise when larger) [-], 0.001 to 0.5."
+        0.015, description="Half-width of the acceptance band about the stretch's own mean "
+        "(floor; 3 sigma of the measured estimate noise when larger) [-], 0.001 to 0.5."
+    )
+    accept_tau_s: Annotated[Quantity, _Range(0.001, 1.0, unit="s")] = Field(
+        0.02, description="Correlation time of the estimate's noise that sizes the acceptance "
+        "time: a stretch must last at least accept_tau_s (3 sigma / accept_margin)^2 (at most "
+        "1 s), so its mean is within accept_margin at 3 sigma [s], 0.001 to 1."
+    )
+    accept_margin: Annotated[Quantity, _Range(0.001, 0.5)] = Field(
+        0.03, description="Error of the accepted mean allowed at 3 sigma of its noise (sizes "
+        "the acceptance time with accept_tau_s) [-], 0.001 to 0.5."
+    )
+    accept_drift: Annotated[Quantity, _Range(0.001, 0.5)] = Field(
+        0.03, description="Largest least-squares drift (slope x length) of an accepted "
+        "stretch (floor; 2 sigma of the measured estimate noise when larger): the slow end of "
+        "a transient is not level [-], 0.001 to 0.5."
     )
     estimator_tau_s: Annotated[Quantity, _Range(0.001, 5.0, unit="s")] = Field(
         0.03, description="Memory of the fast least-squares estimate [s], 0.001 to 5."

@@ -49,7 +49,7 @@ from .estimator import _FD2, _FI1, _front_end
 from .airdata import onboard_qbar
 
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
-(_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ANCH, _ANCT,
+(_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ATSUM, _ANCT,
  _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BKNOWN, _EW, _EX, _EY,
  _EXX, _EXY, _VCNT, _DPREV, _RESOLVED) = range(22, 56)
 N_STATE = 56
@@ -57,13 +57,19 @@ _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
- P_VFRAC, P_HOLD, P_LAM_VAR, P_EXCITE, P_RESOLVE) = range(17, 32)
+ P_VFRAC, P_HOLD, P_LAM_VAR, P_EXCITE, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
+ P_ACC_DRIFT) = range(17, 35)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 
 # Memory of the deviation-noise estimate: long against a hit's settling, short against a
 # flight's changes of condition.
 NOISE_TAU_S = 0.5
+# A stretch is level when its least-squares drift stays within the larger of accept_drift and
+# this many sigma of the estimate's noise (the drift of a noisy, level stretch is of that size).
+DRIFT_SIGMAS = 2.0
+# Longest acceptance time the noise may ask for.
+ACCEPT_MAX_S = 1.0
 
 
 def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
@@ -75,7 +81,8 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         r.calibration_bound, r.cusum_drift, r.cusum_threshold_s, r.accept_s, r.accept_band,
         math.radians(r.stop_margin_deg), r.voltage_fraction,
         round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S),
-        r.offset_excitation_a, r.resolve_step]])
+        r.offset_excitation_a, r.resolve_step, r.accept_tau_s, r.accept_margin,
+        r.accept_drift]])
 
 
 @njit(cache=True, nogil=True)
@@ -224,10 +231,25 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             st[_GP, i] = 0.0
             st[_GN, i] = 0.0
         st[_DPREV, i] = 1.0 if decidable else 0.0
+        # Acceptance stretch: the run of samples that stayed within the band of their own
+        # mean, kept from the first decidable sample on (not only after an alarm), so a
+        # change the CUSUM alarms on late, a small one, is graded at the alarm when the
+        # estimate has been level since.
+        band = max(par[P_BAND], 3.0 * sigma)
+        if decidable:
+            if st[_ANCT, i] == 0.0 or abs(f - st[_ASUM, i] / st[_ACNT, i]) > band:
+                st[_ANCT, i] = sdt
+                st[_ASUM, i] = f
+                st[_ACNT, i] = 1.0
+                st[_ATSUM, i] = 0.0
+            else:
+                st[_ATSUM, i] += st[_ACNT, i] * f
+                st[_ANCT, i] += sdt
+                st[_ASUM, i] += f
+                st[_ACNT, i] += 1.0
         if mode == _MONITOR:
             if decidable and (gp > h or gn > h):
                 st[_MODE, i] = _CHANGED
-                st[_ANCT, i] = 0.0
             elif (gp < 0.5 * h and gn < 0.5 * h) or not decidable:
                 # noise about the deviation's own mean, learnt only while the test is quiet
                 # (a rising hit, or a steady bias, must not widen the test that should see
@@ -254,17 +276,25 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         if not decidable:
             continue
 
-        band = max(par[P_BAND], 3.0 * sigma)
-        if st[_ANCT, i] == 0.0 or abs(f - st[_ANCH, i]) > band:
-            st[_ANCH, i] = f
-            st[_ANCT, i] = sdt
-            st[_ASUM, i] = f
-            st[_ACNT, i] = 1.0
-        else:
-            st[_ANCT, i] += sdt
-            st[_ASUM, i] += f
-            st[_ACNT, i] += 1.0
-        if st[_ANCT, i] >= par[P_ACCEPT_S]:
+        # Acceptance time sized from the noise: the stretch mean of noise sigma with
+        # correlation time accept_tau_s has 3 sigma_mean = 3 sigma sqrt(tau / T), which is
+        # within accept_margin for T >= tau (3 sigma / margin)^2.
+        t_acc = max(par[P_ACCEPT_S],
+                    min(par[P_ACC_TAU] * (3.0 * sigma / par[P_ACC_MARGIN]) ** 2, ACCEPT_MAX_S))
+        if st[_ANCT, i] >= t_acc:
+            # the stretch must be level, not the slow end of a transient (a mean over a ramp
+            # lags it): its least-squares drift (slope x length) within tolerance, else it
+            # starts again here
+            n = st[_ACNT, i]
+            sjj = n * (n * n - 1.0) / 12.0
+            drift = ((st[_ATSUM, i] - 0.5 * (n - 1.0) * st[_ASUM, i]) / sjj * (n - 1.0)
+                     if sjj > 0.0 else 0.0)
+            if abs(drift) > max(par[P_ACC_DRIFT], DRIFT_SIGMAS * sigma):
+                st[_ANCT, i] = sdt
+                st[_ASUM, i] = f
+                st[_ACNT, i] = 1.0
+                st[_ATSUM, i] = 0.0
+        if st[_ANCT, i] >= t_acc:
             v = st[_ASUM, i] / st[_ACNT, i]
             g = st[_GRADE, i]
             if abs(v - g) > 0.5 * step + hyst:
