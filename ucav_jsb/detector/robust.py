@@ -51,14 +51,14 @@ from .airdata import onboard_qbar
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
 (_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ATSUM, _ANCT,
  _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BKNOWN, _EW, _EX, _EY,
- _EXX, _EXY, _VCNT, _DPREV, _RESOLVED) = range(22, 56)
-N_STATE = 56
+ _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET) = range(22, 57)
+N_STATE = 57
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
  P_VFRAC, P_HOLD, P_LAM_VAR, P_EXCITE, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
- P_ACC_DRIFT) = range(17, 35)
+ P_ACC_DRIFT, P_SETTLE) = range(17, 36)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 
@@ -70,6 +70,12 @@ NOISE_TAU_S = 0.5
 DRIFT_SIGMAS = 2.0
 # Longest acceptance time the noise may ask for.
 ACCEPT_MAX_S = 1.0
+# No accepted stretch starts sooner than this many periods of filter_hz after the onset of
+# the change (the last sample the CUSUM was zero): the front end's low-pass and least squares
+# take that long to follow a step past the allowance (measured: 20 % -> 98 % of a step in
+# ~0.09 s at 5 Hz), and a level stretch inside the transient is a wrong grade (seen on a
+# lightly loaded aileron, accepted at 0.44 for 0.5).
+SETTLE_PERIODS = 0.3
 
 
 def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
@@ -82,7 +88,7 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         math.radians(r.stop_margin_deg), r.voltage_fraction,
         round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S),
         r.offset_excitation_a, r.resolve_step, r.accept_tau_s, r.accept_margin,
-        r.accept_drift]])
+        r.accept_drift, SETTLE_PERIODS / cfg.filter_hz]])
 
 
 @njit(cache=True, nogil=True)
@@ -190,6 +196,8 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         st[_RESOLVED, i] = 1.0 if decidable and 3.0 * sigma <= par[P_RESOLVE] else 0.0
         gp = max(0.0, st[_GP, i] + (d - nu) * sdt)
         gn = max(0.0, st[_GN, i] + (-d - nu) * sdt)
+        if gp == 0.0 and gn == 0.0:
+            st[_QUIET, i] = sample_index * sdt
         st[_GP, i] = gp
         st[_GN, i] = gn
         h = par[P_H]
@@ -289,7 +297,8 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             sjj = n * (n * n - 1.0) / 12.0
             drift = ((st[_ATSUM, i] - 0.5 * (n - 1.0) * st[_ASUM, i]) / sjj * (n - 1.0)
                      if sjj > 0.0 else 0.0)
-            if abs(drift) > max(par[P_ACC_DRIFT], DRIFT_SIGMAS * sigma):
+            early = sample_index * sdt - st[_ANCT, i] < st[_QUIET, i] + par[P_SETTLE] - 0.5 * sdt
+            if early or abs(drift) > max(par[P_ACC_DRIFT], DRIFT_SIGMAS * sigma):
                 st[_ANCT, i] = sdt
                 st[_ASUM, i] = f
                 st[_ACNT, i] = 1.0
