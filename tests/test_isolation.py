@@ -140,7 +140,8 @@ def test_the_diagnosis_stream_is_the_estimators_when_only_loss_is_named() -> Non
     class Model:
         motors = [type("M", (), dict(travel_rad=0.4, supply_v=270.0, ce_v_s_per_rad=4.66,
                                      gear_ratio=24.0, ra_ohm=13.0, kp_v_per_rad=0.0,
-                                     ki_v_per_rad_s=0.0, inductance_h=0.0))()] * 5
+                                     ki_v_per_rad_s=0.0, inductance_h=0.0,
+                                     cm_nm_per_a=4.66))()] * 5
 
     from ucav_jsb.detector import DetectorConfig
 

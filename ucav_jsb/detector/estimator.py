@@ -46,7 +46,9 @@ from .config import DetectorConfig
 from .airdata import QBAR_SOURCES, onboard_qbar
 from .model import OnboardModel
 
-N_OUT = 4  # current_model_a, failure_est, grade, observable
+# current_model_a, failure_est, grade, observable, and the robust method's 3 sigma of its
+# estimate's noise (NaN from the paper's method, which does not measure it)
+N_OUT = 5
 # Memory of the load that decides whether a surface needs probing: long against the probe's
 # period, so the probe's own zero-mean current does not switch it off.
 PROBE_LOAD_TAU_S = 1.0
@@ -278,6 +280,7 @@ class FailureDetector:
         self._st[_BMAX] = -np.inf
         self._ring = np.zeros((4, 2 * nw, n_surfaces))
         self._out = np.zeros((N_OUT, n_surfaces))
+        self._out[4] = np.nan
         self._events = np.zeros((INITIAL_OUTPUT_ROWS, 4))
         self._n_events = 0
         self._k = 0
@@ -324,7 +327,8 @@ class FailureDetector:
         # q-bar source and this sample's pressures, handed to the kernels in one array
         self._air = np.array([float(QBAR_SOURCES.index(config.qbar_source)), np.nan, np.nan])
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
-                     "grade": self._out[2], "observable": self._out[3]}
+                     "grade": self._out[2], "observable": self._out[3],
+                     "noise_3sigma": self._out[4]}
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray,
                flight_state: np.ndarray, pitot_pa: np.ndarray | None = None

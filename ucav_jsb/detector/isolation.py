@@ -38,7 +38,9 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
   loop's own PID would pull it off the stop;
 - ``floating``: the hinge load is gone entirely: the estimator's running failure rate at or
   above FLOAT_FAILURE, steady within max_change, observable, tracking and off the stops
-  (LOAD_STOP_MARGIN_DEG), for FLOAT_CONFIRM_S. The potentiometer sits on the gear output,
+  (LOAD_STOP_MARGIN_DEG), for FLOAT_CONFIRM_S, with an estimate that resolves it (the
+  robust method's 3 sigma noise at most FLOAT_MAX_NOISE, or a load well above a rigging
+  offset's current, FLOAT_OFFSET_*). The potentiometer sits on the gear output,
   which goes on following the command with no load; what is left is the motor's and the
   gear's own inertia current. To the servo a surface shot away entirely (a loss of 1) is
   the same: losses above ~0.95 are named floating, the one confusion this rule accepts;
@@ -106,6 +108,18 @@ MOTOR_MIN_FAILURE = 0.1  # a 10 % weaker winding: below, model errors (a 5 % q-b
 FLOAT_FAILURE = 0.96
 FLOAT_FAILURE_MAX = 1.2  # far above 1 the current opposes the load: not a missing load
 FLOAT_CONFIRM_S = 0.05
+# The floating test needs an estimate that can tell "all of the load gone" from a healthy
+# surface: with the robust method, 3 sigma of its measured estimate noise at most
+# FLOAT_MAX_NOISE, or a smoothed model hinge current of at least FLOAT_OFFSET_LOADS times the
+# current of a FLOAT_OFFSET_NM rigging offset (which damage does not scale and a ratio cannot
+# tell from a missing load). Measured on sweep_uncertainty_robust: the floating namings on
+# healthy, level-flying ailerons (30-75 mA against the 46 mA of 3 N m) had 3 sigma 0.38-2.4;
+# every floating event of sweep_faults 0.005-0.04, except the rudder's in the bank sine
+# (3 sigma 1.2-1.4, 55-84 mA against its 15 mA of 3 N m). The paper's method measures no
+# noise (NaN): no gate.
+FLOAT_MAX_NOISE = 0.3
+FLOAT_OFFSET_NM = 3.0
+FLOAT_OFFSET_LOADS = 2.0
 LOAD_STOP_MARGIN_DEG = 1.0
 OSC_AMPLITUDE_DEG = 0.3
 OSC_CURRENT_A = 0.01
@@ -141,10 +155,12 @@ def _start_half_cycle(st, i, sign, r, p, t_now):
 
 @njit(cache=True, nogil=True)
 def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est, observable,
-                  grade, meta, par):
+                  grade, noise, meta, par):
     """One sample for every surface. meta rows: travel (rad), no-load rate w0 (rad/s),
     stall current I0 (A), Kp (V/rad), Ki (V/(rad s)), supply (V), R_a (ohm), C_e N (V s/rad),
-    L (H). Returns the new count of naming events (time, surface, code)."""
+    L (H), the floating test's offset-load current (A). ``noise``: the estimator's 3 sigma of
+    its estimate noise per surface (NaN: not measured). Returns the new count of naming
+    events (time, surface, code)."""
     dt = par[0]
     a_sig = par[1]
     a_base = par[2]
@@ -293,8 +309,9 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
         # the gear output, which goes on following the command; only the hinge current
         # vanishes, leaving the motor's and gear's own inertia current)
         fe = f_est[i]
+        resolves = not (noise[i] > par[41]) or abs(st[_XS, i]) >= meta[9, i]
         if (observable[i] > 0.5 and math.isfinite(fe) and par[17] <= fe <= par[18]
-                and tracking and off_stop):
+                and tracking and off_stop and resolves):
             if st[_T_FLOAT, i] == 0.0:
                 st[_ULO, i] = fe
                 st[_UHI, i] = fe
@@ -441,7 +458,10 @@ class FaultIsolator:
                                [m.supply_v for m in motors],
                                [m.ra_ohm for m in motors],
                                [m.ce_v_s_per_rad * m.gear_ratio for m in motors],
-                               [m.inductance_h for m in motors]], dtype=np.float64)
+                               [m.inductance_h for m in motors],
+                               [FLOAT_OFFSET_LOADS * FLOAT_OFFSET_NM
+                                / (m.gear_ratio * m.cm_nm_per_a) for m in motors]],
+                              dtype=np.float64)
         self._par = np.array([
             dt, 1.0 - math.exp(-dt / SIGNAL_TAU_S), 1.0 - math.exp(-dt / OSC_BASELINE_S),
             1.0 - math.exp(-dt / RESIDUAL_TAU_S),
@@ -458,8 +478,9 @@ class FaultIsolator:
             config.min_current_a, FROZEN_CONFIRM_S,
             0.5 / (1.0 - math.exp(-dt / FROZEN_TAU_S)), math.radians(FROZEN_STILL_DEG),
             1.0 - math.exp(-dt / FROZEN_SMOOTH_S), max(1, round(DRIFT_WINDOW_S / dt)),
-            DRIFT_STEP_A],
+            DRIFT_STEP_A, FLOAT_MAX_NOISE],
             dtype=np.float64)
+        self._no_noise = np.full(n_surfaces, np.nan)
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray, command_rad: np.ndarray,
                estimate: dict[str, np.ndarray]) -> np.ndarray:
@@ -467,7 +488,8 @@ class FaultIsolator:
         self._n = _isolate_step(
             self._st, self._kinds, self._events, self._n, self._k, current_a, position_rad,
             command_rad, estimate["current_model_a"], estimate["failure_est"],
-            estimate["observable"], estimate["grade"], self._meta, self._par)
+            estimate["observable"], estimate["grade"],
+            estimate.get("noise_3sigma", self._no_noise), self._meta, self._par)
         self._k += 1
         return self._kinds
 

@@ -149,6 +149,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         if mode == _CALIBRATING:
             out[1, i] = 1.0 - k_fast
             out[3, i] = 0.0
+            out[4, i] = np.nan
             if observable:
                 st[_CXY, i] += y * i_hinge
                 st[_CXX, i] += i_hinge * i_hinge
@@ -183,6 +184,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             continue
         d = f - st[_FREF, i]
         sigma = math.sqrt(st[_VAR, i])
+        out[4, i] = 3.0 * sigma
         # Resolution: no decision until NOISE_TAU_S of the estimate's noise is known; then a
         # surface resolves a step of resolve_step while 3 sigma of that noise stays below it.
         # Beyond that (a lightly loaded surface whose ratio is mostly noise and unmodelled
