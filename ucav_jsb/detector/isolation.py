@@ -120,6 +120,11 @@ FLOAT_CONFIRM_S = 0.05
 FLOAT_MAX_NOISE = 0.3
 FLOAT_OFFSET_NM = 3.0
 FLOAT_OFFSET_LOADS = 2.0
+# The same gate for the motor test, whose window mean (window_s) is steadier than the
+# floating test's 50 ms: measured, its namings on healthy level-flying ailerons of
+# sweep_uncertainty_robust had 3 sigma 0.44-0.91 (two more 0.08 and 0.19), its sweep_faults
+# events 0.005-0.11, the rudder's in the bank sine 0.27-0.34 (a thin margin).
+MOTOR_MAX_NOISE = 0.4
 LOAD_STOP_MARGIN_DEG = 1.0
 OSC_AMPLITUDE_DEG = 0.3
 OSC_CURRENT_A = 0.01
@@ -416,7 +421,8 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
                 mean = st[_MSUM, i] / st[_MN, i]
                 spread = st[_MMAX, i] - st[_MMIN, i]
                 if (mean < -thr_motor and spread <= max(max_change, 0.25 * abs(mean))
-                        and named == 0.0):
+                        and named == 0.0
+                        and (not (noise[i] > par[42]) or abs(st[_XS, i]) >= meta[9, i])):
                     named = _MOTOR
                 st[_MN, i] = 0.0  # the next window starts
         if named != 0.0:
@@ -478,7 +484,7 @@ class FaultIsolator:
             config.min_current_a, FROZEN_CONFIRM_S,
             0.5 / (1.0 - math.exp(-dt / FROZEN_TAU_S)), math.radians(FROZEN_STILL_DEG),
             1.0 - math.exp(-dt / FROZEN_SMOOTH_S), max(1, round(DRIFT_WINDOW_S / dt)),
-            DRIFT_STEP_A, FLOAT_MAX_NOISE],
+            DRIFT_STEP_A, FLOAT_MAX_NOISE, MOTOR_MAX_NOISE],
             dtype=np.float64)
         self._no_noise = np.full(n_surfaces, np.nan)
 
