@@ -85,6 +85,24 @@ def test_each_kind_is_named_right_with_the_robust_method_and_a_manoeuvre(kind) -
     assert event["kind_time_s"] <= limit_s
 
 
+def test_a_lightly_loaded_aileron_with_a_hinge_offset_is_not_named_floating() -> None:
+    # Level flight at 1000 m / 150 m/s: each aileron carries ~30-35 mA while a -2.37 N m
+    # rigging offset alone is -36 mA on it, so the ratio of measured to model current
+    # swings through 1 with no damage at all. Before the resolution gate the robust
+    # method named both ailerons floating here (at 3.9 and 4.85 s); the same floating test
+    # must still name a disconnected aileron in the same level flight (ideal plant, where
+    # its estimate resolves the missing load).
+    healthy = ucav_jsb.simulate({
+        "aircraft": "ucav", "duration_s": 5.0,
+        "initial": {"altitude_m": 1000.0, "airspeed_mps": 150.0, "heading_deg": 0.0},
+        "commands": {}, "sensors": {"seed": 1842316971}, "turbulence": "light",
+        "plant": {"hinge_offset_nm": -2.37}, "detector": {"method": "robust"}})
+    assert healthy.summary["false_alarms"] == []
+    event = only_event(fly(CASES["floating"][0], "robust"))
+    assert (event["outcome"], event["detected_kind"]) == ("detected", "floating"), event
+    assert event["kind_time_s"] <= CASES["floating"][1]
+
+
 def test_motor_and_loss_are_told_apart_by_the_sign_of_the_current_ratio() -> None:
     # the same surface, the same flight: a weakened motor draws more current than the model
     # (running failure rate < 0), a damaged surface less (> 0)
