@@ -32,10 +32,22 @@ a shorter memory):
    with memory calibration_tau_s (model errors that vary slowly with flight condition), but
    never more than calibration_drift from its first value: a slow degradation is followed at
    most that far, then read as damage. The alarm freezes k_cal.
-4. Acceptance. After an alarm, the estimate must stay within +-band of where it entered the
-   band for accept_s (band: the larger of accept_band and 3 sigma of d); the mean over that
-   stretch is the accepted value. It is graded as the paper's (nearest grade_step, moving
-   only beyond half a step plus the hysteresis), becomes f_ref, and the CUSUM re-arms.
+4. Acceptance. An acceptance stretch runs from the first decidable sample on (not only after
+   an alarm): the samples that stayed within +-band of the stretch's own mean (band: the
+   larger of accept_band and 3 sigma of d); a sample outside starts a new one. After an
+   alarm the stretch is accepted once it has lasted t_acc = max(accept_s, accept_tau_s
+   (3 sigma / accept_margin)^2) (at most ACCEPT_MAX_S: the stretch mean of noise sigma with
+   correlation time accept_tau_s is then within accept_margin at 3 sigma), provided it is
+   level (least-squares drift, slope x length, within the larger of accept_drift and
+   DRIFT_SIGMAS sigma) and began at least SETTLE_PERIODS / filter_hz after the onset of the
+   change (the last sample the CUSUM was zero: the front end's transient); a stretch that
+   fails either starts again. So a small change that the CUSUM alarms on late is graded at
+   the alarm, and a large one as soon as the front end has settled. The stretch mean is
+   graded as the paper's (nearest grade_step, moving only beyond half a step plus the
+   hysteresis), becomes f_ref, and the CUSUM re-arms.
+
+The estimator's 3 sigma of d is reported per surface (``noise_3sigma``): the fault isolation's
+floating and motor tests use it to decline a surface whose estimate cannot resolve them.
 """
 
 from __future__ import annotations
