@@ -85,13 +85,10 @@ def test_not_observable_while_calibrating(model, ih) -> None:
 
 def test_damage_before_calibration_ends(model, ih) -> None:
     """Documented: a hit inside the calibration window is learnt as (part of) the healthy
-    ratio; up to calibration_bound it reads healthy, beyond it the excess is reported. (The
-    excess is graded at 4.03 s: the deviation noise learnt the step from the calibration's
-    estimate to the monitored one, 3 sigma 0.6 decaying to 0.18 by 2.8 s, and the acceptance
-    time grows with it; 6 s flights.)"""
-    _, small = fly_synthetic(model, ih, lambda t: 0.8, 6.0)
+    ratio; up to calibration_bound it reads healthy, beyond it the excess is reported."""
+    _, small = fly_synthetic(model, ih, lambda t: 0.8, 4.0)
     assert small == []
-    _, big = fly_synthetic(model, ih, lambda t: 0.4, 6.0)
+    _, big = fly_synthetic(model, ih, lambda t: 0.4, 4.0)
     bound = ROBUST.robust.calibration_bound
     expected = round((1.0 - 0.4 / (1.0 - bound)) * 10) / 10
     assert [g for _, _, _, g in big] == [pytest.approx(expected)] * len(SURFACES)

@@ -82,7 +82,7 @@ class RobustConfig(StrictModel):
         "(floor; 3 sigma of the measured estimate noise when larger) [-], 0.001 to 0.5."
     )
     accept_tau_s: Annotated[Quantity, _Range(0.001, 1.0, unit="s")] = Field(
-        0.07, description="Correlation time of the estimate's noise that sizes the acceptance "
+        0.02, description="Correlation time of the estimate's noise that sizes the acceptance "
         "time: a stretch must last at least accept_tau_s (3 sigma / accept_margin)^2 (at most "
         "1 s), so its mean is within accept_margin at 3 sigma [s], 0.001 to 1."
     )
