@@ -98,10 +98,10 @@ def robust_sample(eb, events, n_events, k, cur, pos, fs):
 
 
 @njit(cache=True, nogil=True)
-def isolate_sample(ib, n, k, cur, pos, cmd, i_model, f_est, observable, grade):
+def isolate_sample(ib, n, k, cur, pos, cmd, i_model, f_est, observable, grade, noise):
     """The isolator's kernel on one sample; returns the new naming count."""
     return _isolate_step(_v2(ib, I_STATE), _v1(ib, I_KINDS), _v2(ib, I_LOG), n, k, cur, pos,
-                         cmd, i_model, f_est, observable, grade, _v1(ib, I_PROBING),
+                         cmd, i_model, f_est, observable, grade, noise, _v1(ib, I_PROBING),
                          _v2(ib, I_META), _v1(ib, I_PAR))
 
 
@@ -109,9 +109,9 @@ def isolate_sample(ib, n, k, cur, pos, cmd, i_model, f_est, observable, grade):
 def flown_paper(eb, ib, events, n_est, n_iso, k_est, k_iso, cur, pos, cmd, fs):
     """Estimator (paper) then isolator on one sample; returns both new counts."""
     n_est = paper_sample(eb, events, n_est, k_est, cur, pos, fs)
-    out = _v2(eb, E_OUT)  # rows: current_model_a, failure_est, grade, observable
+    out = _v2(eb, E_OUT)  # rows: current_model_a, failure_est, grade, observable, noise_3sigma
     return n_est, isolate_sample(ib, n_iso, k_iso, cur, pos, cmd, out[0], out[1], out[3],
-                                 out[2])
+                                 out[2], out[4])
 
 
 @njit(cache=True, nogil=True)
@@ -120,4 +120,4 @@ def flown_robust(eb, ib, events, n_est, n_iso, k_est, k_iso, cur, pos, cmd, fs):
     n_est = robust_sample(eb, events, n_est, k_est, cur, pos, fs)
     out = _v2(eb, E_OUT)
     return n_est, isolate_sample(ib, n_iso, k_iso, cur, pos, cmd, out[0], out[1], out[3],
-                                 out[2])
+                                 out[2], out[4])
