@@ -104,6 +104,15 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _new_stretch(st, i, f, sdt):
+    """Surface i's acceptance stretch starts again at this sample (estimate f)."""
+    st[_ANCT, i] = sdt
+    st[_ASUM, i] = f
+    st[_ACNT, i] = 1.0
+    st[_ATSUM, i] = 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _affine(n, sx, sy, sxx, sxy, min_std_a):
     """Least-squares y = a x + b from the sums, or (nan, nan) while x has spread less than
     min_std_a: without excitation an offset and a slope cannot be told apart."""
@@ -260,10 +269,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         band = max(par[P_BAND], 3.0 * sigma)
         if decidable:
             if st[_ANCT, i] == 0.0 or abs(f - st[_ASUM, i] / st[_ACNT, i]) > band:
-                st[_ANCT, i] = sdt
-                st[_ASUM, i] = f
-                st[_ACNT, i] = 1.0
-                st[_ATSUM, i] = 0.0
+                _new_stretch(st, i, f, sdt)
             else:
                 st[_ATSUM, i] += st[_ACNT, i] * f
                 st[_ANCT, i] += sdt
@@ -313,10 +319,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                      if sjj > 0.0 else 0.0)
             early = sample_index * sdt - st[_ANCT, i] < st[_QUIET, i] + par[P_SETTLE] - 0.5 * sdt
             if early or abs(drift) > max(par[P_ACC_DRIFT], DRIFT_SIGMAS * sigma):
-                st[_ANCT, i] = sdt
-                st[_ASUM, i] = f
-                st[_ACNT, i] = 1.0
-                st[_ATSUM, i] = 0.0
+                _new_stretch(st, i, f, sdt)
         if st[_ANCT, i] >= t_acc:
             v = st[_ASUM, i] / st[_ACNT, i]
             g = st[_GRADE, i]
