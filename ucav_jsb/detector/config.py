@@ -53,11 +53,16 @@ class RobustConfig(StrictModel):
         0.3, description="k_cal is clamped to 1 +- this: the largest model error believed, "
         "and the most of a pre-calibration damage it can absorb [-], 0 to 0.9."
     )
-    offset_excitation_a: Annotated[Quantity, _Range(0.001, 10.0, unit="A")] = Field(
-        0.03, description="Spread (standard deviation) of the model hinge current over the "
-        "calibration window above which an additive offset b is calibrated beside the ratio, "
-        "measured = a model + b (hinge offset, current-sensor offset); below it the ratio "
-        "alone, until the surface has swept that much [A], 0.001 to 10."
+    scale_prior_sd: Annotated[Quantity, _Range(0.001, 1.0)] = Field(
+        0.15, description="Prior standard deviation of the onboard model's multiplicative "
+        "error (hinge table, torque constant, q-bar), the slope of the calibrated line "
+        "measured = a model + b, a ~ N(1, this^2) [-], 0.001 to 1."
+    )
+    offset_prior_nm: Annotated[Quantity, _Range(0.001, 100.0, unit="N m")] = Field(
+        2.0, description="Prior standard deviation of the additive error b (a rigging or tab "
+        "hinge offset, which damage does not scale; a current-sensor or potentiometer offset), "
+        "as a hinge moment at the surface [N m], 0.001 to 100. With little excitation the "
+        "calibration keeps the slope near the model's and the offset takes the difference."
     )
     resolve_step: Annotated[Quantity, _Range(0.01, 1.0)] = Field(
         0.1, description="Step of the failure rate a surface must resolve with its usual "

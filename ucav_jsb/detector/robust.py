@@ -62,17 +62,24 @@ from .airdata import onboard_qbar
 
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
 (_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ATSUM, _ANCT,
- _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BKNOWN, _EW, _EX, _EY,
- _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET) = range(22, 57)
-N_STATE = 57
+ _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BOFF0, _EW, _EX, _EY,
+ _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET, _CYY, _EYY, _XCAL) = range(22, 60)
+N_STATE = 60
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
- P_VFRAC, P_HOLD, P_LAM_VAR, P_EXCITE, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
- P_ACC_DRIFT, P_SETTLE) = range(17, 36)
+ P_VFRAC, P_HOLD, P_LAM_VAR, P_SCALE_SD, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
+ P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM) = range(17, 37)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
+
+# Correlation time of the calibration residual (the model's error under turbulence and the
+# 5 Hz front end): one independent sample per this long weighs the data against the priors.
+CAL_CORR_S = 0.1
+# Floor of the calibration residual's standard deviation [A] (about the current sensor's
+# noise after the front end): a near-perfect fit must not take the data as exact.
+CAL_NOISE_FLOOR_A = 0.002
 
 # Memory of the deviation-noise estimate: long against a hit's settling, short against a
 # flight's changes of condition.
@@ -99,8 +106,8 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         r.calibration_bound, r.cusum_drift, r.cusum_threshold_s, r.accept_s, r.accept_band,
         math.radians(r.stop_margin_deg), r.voltage_fraction,
         round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S),
-        r.offset_excitation_a, r.resolve_step, r.accept_tau_s, r.accept_margin,
-        r.accept_drift, SETTLE_PERIODS / cfg.filter_hz]])
+        r.scale_prior_sd, r.resolve_step, r.accept_tau_s, r.accept_margin,
+        r.accept_drift, SETTLE_PERIODS / cfg.filter_hz, r.offset_prior_nm]])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -113,15 +120,25 @@ def _new_stretch(st, i, f, sdt):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _affine(n, sx, sy, sxx, sxy, min_std_a):
-    """Least-squares y = a x + b from the sums, or (nan, nan) while x has spread less than
-    min_std_a: without excitation an offset and a slope cannot be told apart."""
-    mx = sx / n
-    var = sxx / n - mx * mx
-    if var <= 0.0 or var < min_std_a * min_std_a:
-        return np.nan, np.nan
-    a = (sxy / n - mx * sy / n) / var
-    return a, sy / n - a * mx
+def _calibrate(n, sx, sy, sxx, sxy, syy, a0, b0, w_n, sd_a, sd_b):
+    """The healthy line y = a x + b from the sums of n samples (x the model hinge current, y
+    the measured, A), Bayesian: priors a ~ N(1, sd_a^2) (the model's multiplicative error)
+    and b ~ N(0, sd_b^2) (its additive error), the data weighted as w_n independent samples
+    per sample of noise the fit's own residual (a0, b0: the last solution, which sizes it).
+    With little excitation the slope stays near the model's and the offset takes the
+    difference; with much the data decide both."""
+    res = (syy - 2.0 * a0 * sxy - 2.0 * b0 * sy + a0 * a0 * sxx + 2.0 * a0 * b0 * sx
+           + b0 * b0 * n) / n
+    w = w_n / max(res, CAL_NOISE_FLOOR_A * CAL_NOISE_FLOOR_A)
+    pa = 1.0 / (sd_a * sd_a)
+    pb = 1.0 / (sd_b * sd_b)
+    m00 = w * sxx + pa
+    m01 = w * sx
+    m11 = w * n + pb
+    r0 = w * sxy + pa
+    r1 = w * sy
+    det = m00 * m11 - m01 * m01
+    return (r0 * m11 - m01 * r1) / det, (m00 * r1 - m01 * r0) / det
 
 
 @njit(cache=True, nogil=True)
@@ -135,6 +152,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
     sdt = par[15]
     order4 = par[16] == 4.0
     lam = par[P_LAM]
+    w_n = sdt / CAL_CORR_S
     qbar = onboard_qbar(fs, air)
     alpha_deg = fs[2] * 57.29577951308232
     beta_deg = fs[3] * 57.29577951308232
@@ -176,20 +194,29 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 st[_CXX, i] += i_hinge * i_hinge
                 st[_CX, i] += i_hinge
                 st[_CY, i] += y
+                st[_CYY, i] += y * y
                 st[_CN, i] += 1.0
                 st[_CT, i] += sdt
                 if st[_CT, i] >= par[P_CAL_S]:
                     bound = par[P_BOUND]
-                    a, b = _affine(st[_CN, i], st[_CX, i], st[_CY, i], st[_CXX, i],
-                                   st[_CXY, i], par[P_EXCITE])
-                    if math.isnan(a) or abs(a - 1.0) > bound:
-                        # not excited (or not believable): ratio only, offset still unknown
-                        a = min(max(st[_CXY, i] / st[_CXX, i], 1.0 - bound), 1.0 + bound)
-                    else:
-                        st[_BOFF, i] = b
-                        st[_BKNOWN, i] = 1.0
+                    n = st[_CN, i]
+                    sd_b = par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i])
+                    a, b = 1.0, 0.0
+                    for _ in range(2):  # the second pass weighs the data by the first's fit
+                        a, b = _calibrate(n, st[_CX, i], st[_CY, i], st[_CXX, i], st[_CXY, i],
+                                          st[_CYY, i], a, b, w_n, par[P_SCALE_SD], sd_b)
+                    a = min(max(a, 1.0 - bound), 1.0 + bound)
                     st[_KCAL, i] = a
                     st[_KCAL0, i] = a
+                    st[_BOFF, i] = b
+                    st[_BOFF0, i] = b
+                    st[_XCAL, i] = math.sqrt(st[_CXX, i] / n)
+                    st[_EW, i] = n
+                    st[_EX, i] = st[_CX, i]
+                    st[_EY, i] = st[_CY, i]
+                    st[_EXX, i] = st[_CXX, i]
+                    st[_EXY, i] = st[_CXY, i]
+                    st[_EYY, i] = st[_CYY, i]
                     st[_MODE, i] = _MONITOR
             continue
 
@@ -204,7 +231,12 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             st[_RESOLVED, i] = 0.0
             continue
         d = f - st[_FREF, i]
-        sigma = math.sqrt(st[_VAR, i])
+        # The estimate's noise is learnt in current (the deviation times the fast RMS of the
+        # model hinge current): the model's residual error is mostly additive, so in the
+        # ratio it scales as 1 / load, and a sigma of the ratio learnt at high load would
+        # under-read it the moment the load falls (false grades after every manoeuvre).
+        xr = math.sqrt(sxx / sw)
+        sigma = math.sqrt(st[_VAR, i]) / xr
         out[4, i] = 3.0 * sigma
         # Resolution: no decision until NOISE_TAU_S of the estimate's noise is known; then a
         # surface resolves a step of resolve_step while 3 sigma of that noise stays below it.
@@ -224,29 +256,6 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         st[_GP, i] = gp
         st[_GN, i] = gn
         h = par[P_H]
-        if mode == _MONITOR and st[_GRADE, i] == 0.0 and st[_BKNOWN, i] == 0.0:
-            # the offset was not identifiable at calibration (too little excitation): keep
-            # looking, with the calibration's memory, and take it the first time the model
-            # current has swept enough; the change test restarts on the new reference
-            lc = par[P_LAM_CAL]
-            st[_EW, i] = lc * st[_EW, i] + 1.0
-            st[_EX, i] = lc * st[_EX, i] + i_hinge
-            st[_EY, i] = lc * st[_EY, i] + y
-            st[_EXX, i] = lc * st[_EXX, i] + i_hinge * i_hinge
-            st[_EXY, i] = lc * st[_EXY, i] + y * i_hinge
-            a, b = _affine(st[_EW, i], st[_EX, i], st[_EY, i], st[_EXX, i], st[_EXY, i],
-                           par[P_EXCITE])
-            if not math.isnan(a) and abs(a - 1.0) <= par[P_BOUND]:
-                st[_BOFF, i] = b
-                st[_BKNOWN, i] = 1.0
-                st[_KCAL, i] = a
-                st[_KCAL0, i] = a
-                st[_GP, i] = 0.0
-                st[_GN, i] = 0.0
-                st[_VAR, i] = 0.0
-                st[_VCNT, i] = 0.0
-                st[_DMEAN, i] = 0.0
-                continue
         if not decidable:
             # no decision, but the CUSUM keeps running (capped below its alarm) so that a
             # hit now is not learnt as noise; it restarts when decisions begin
@@ -284,22 +293,44 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 # it) or before any decision (a bias present then is in the mean, not the
                 # spread, and is decided as soon as decisions begin)
                 lv = par[P_LAM_VAR]
-                e2 = (d - st[_DMEAN, i]) * (d - st[_DMEAN, i])
+                da = d * xr
+                e2 = (da - st[_DMEAN, i]) * (da - st[_DMEAN, i])
                 # Truncated at 3 sigma once known: the rising edge of a hit, which the CUSUM
                 # has not yet summed to its alarm, must not widen the test that sees it.
                 # (Capping instead of skipping lets sigma grow by a fixed fraction per
                 # sample for as long as a step lasts: measured, 0.03 -> 0.23 within 0.2 s
                 # of a rudder hit, which then took 2.1 s to grade.)
                 if st[_VCNT, i] * sdt < NOISE_TAU_S or e2 <= 9.0 * st[_VAR, i]:
-                    st[_DMEAN, i] = lv * st[_DMEAN, i] + (1.0 - lv) * d
+                    st[_DMEAN, i] = lv * st[_DMEAN, i] + (1.0 - lv) * da
                     st[_VAR, i] = lv * st[_VAR, i] + (1.0 - lv) * e2
                     st[_VCNT, i] += 1.0
                 if decidable and st[_GRADE, i] == 0.0:
+                    # the calibration goes on learning, with memory calibration_tau_s, but
+                    # its line may move at most calibration_drift from the first one (slope,
+                    # and prediction at the calibration's load): a slow degradation is
+                    # followed that far, then read as damage
                     lc = par[P_LAM_CAL]
+                    st[_EW, i] = lc * st[_EW, i] + 1.0
+                    st[_EX, i] = lc * st[_EX, i] + i_hinge
+                    st[_EY, i] = lc * st[_EY, i] + y
+                    st[_EXX, i] = lc * st[_EXX, i] + i_hinge * i_hinge
+                    st[_EXY, i] = lc * st[_EXY, i] + y * i_hinge
+                    st[_EYY, i] = lc * st[_EYY, i] + y * y
+                    sd_b = par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i])
+                    a, b = _calibrate(st[_EW, i], st[_EX, i], st[_EY, i], st[_EXX, i],
+                                      st[_EXY, i], st[_EYY, i], st[_KCAL, i], st[_BOFF, i],
+                                      w_n, par[P_SCALE_SD], sd_b)
                     k0 = st[_KCAL0, i]
-                    kc = lc * st[_KCAL, i] + (1.0 - lc) * k_fast
-                    st[_KCAL, i] = min(max(kc, k0 * (1.0 - par[P_DRIFT])),
-                                       k0 * (1.0 + par[P_DRIFT]))
+                    bound = par[P_BOUND]
+                    a = min(max(a, 1.0 - bound), 1.0 + bound)
+                    lim = par[P_DRIFT] * abs(k0) * st[_XCAL, i]
+                    moved = (a - k0) * st[_CX, i] / st[_CN, i] + (b - st[_BOFF0, i])
+                    if moved > lim:
+                        b -= moved - lim
+                    elif moved < -lim:
+                        b -= moved + lim
+                    st[_KCAL, i] = a
+                    st[_BOFF, i] = b
             continue
         if not decidable:
             continue
