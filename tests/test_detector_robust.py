@@ -168,14 +168,18 @@ def test_calibration_absorbs_an_affine_plant(model, tables_actuators, scale, off
 
 
 def test_offset_learnt_once_the_surface_sweeps(model, tables_actuators) -> None:
-    """Held still through calibration the offset cannot be told from the ratio (ratio only);
-    when the surface starts sweeping at 3 s the offset is learnt and a later hit graded right.
-    Known limit: until the sweep has filled the 10 s memory the ratio alone reads the offset;
-    on the rudder (40 mA is a quarter of its current here) that gives one false grade."""
+    """Held still through calibration, the data fix only the line's value at that load: the
+    slope prior keeps the slope near the model's and the offset takes the difference. When
+    the surface starts sweeping at 3 s the calibration goes on learning the line, so neither
+    the sweep (no output on a healthy flight) nor a later hit (the right grade, every surface,
+    the rudder included: 40 mA is a quarter of its current here) is misread. Before the line
+    calibration the ratio alone read the offset as a deflection-dependent damage."""
     tables, actuators = tables_actuators
+    assert fly_swept(model, tables, actuators, lambda t: 1.0, 17.0, 1.0, 0.04,
+                     sweep_from_s=3.0) == []
     out = fly_swept(model, tables, actuators, lambda t: 1.0 if t < 14.0 else 0.6, 17.0, 1.0,
                     0.04, sweep_from_s=3.0)
-    for s in range(4):
+    for s in range(len(SURFACES)):
         (t, g), = grades(out, s)
         assert g == pytest.approx(0.4)
         assert 0.0 < t - 14.0 <= 0.35
@@ -232,3 +236,40 @@ def test_probing_makes_a_rudder_hit_in_level_flight_gradeable() -> None:
     assert abs(before["rudder_pos_deg"].mean()) < 0.1
     assert 0.8 < before["rudder_pos_deg"].abs().max() < 1.3
     assert ts["beta_deg"].abs().max() < 0.15
+
+
+def test_noise_follows_the_load(model, tables_actuators) -> None:
+    """The model's residual error is additive (here 4 mA rms with 0.3 s correlation, as
+    turbulence makes it): in the ratio it grows as 1 / load. A surface held heavily loaded
+    (12 deg) for 4 s and then lightly (1 deg) must not grade the light phase's larger ratio
+    noise as damage, and a hit in the light phase is still graded right. A noise learnt in
+    the ratio at high load under-read it at low load (measured: the rudder graded 1.0 at
+    7.3 s of the healthy flight)."""
+    tables, actuators = tables_actuators
+    rng = np.random.default_rng(5)
+    n = round(12.0 / DT)
+    lam = math.exp(-DT / 0.3)
+    white = rng.normal(0.0, 0.004 * math.sqrt(1.0 - lam * lam), (n, len(SURFACES)))
+    err = np.zeros((n, len(SURFACES)))
+    for j in range(1, n):
+        err[j] = lam * err[j - 1] + white[j]
+    fs = flight_state()
+
+    def fly(k_of_t):
+        det = FailureDetector(ROBUST, model, DT)
+        for j in range(n):
+            t = j * DT
+            # 12 deg to 1 deg over 0.5 s at 4 s (a smooth ramp: no inertia step)
+            x = min(max((t - 4.0) / 0.5, 0.0), 1.0)
+            d_deg = 12.0 - 11.0 * (3.0 * x * x - 2.0 * x ** 3)
+            ih = healthy_hinge_current(tables, actuators, d_deg)
+            det.update(k_of_t(t) * ih + err[j], np.full(len(SURFACES), math.radians(d_deg)),
+                       fs)
+        return det.outputs
+
+    assert fly(lambda t: 1.0) == []
+    out = fly(lambda t: 1.0 if t < 8.0 else 0.5)
+    for s in range(4):  # the rudder carries under 20 mA at 1 deg here: not observable
+        (t, g), = grades(out, s)
+        assert g == pytest.approx(0.5)
+        assert 0.0 < t - 8.0 <= 0.5
