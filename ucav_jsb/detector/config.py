@@ -42,16 +42,17 @@ class RobustConfig(StrictModel):
         "k_cal = measured / model current before any diagnosis [s], 0.1 to 60."
     )
     calibration_tau_s: Annotated[Quantity, _Range(0.5, 1000.0, unit="s")] = Field(
-        10.0, description="Memory with which k_cal keeps tracking a quiet, undamaged surface "
-        "after calibration [s], 0.5 to 1000."
+        10.0, description="Memory with which the calibrated line keeps learning on a quiet, "
+        "undamaged surface after calibration [s], 0.5 to 1000."
     )
     calibration_drift: Annotated[Quantity, _Range(0.0, 0.5)] = Field(
-        0.03, description="Largest relative drift of k_cal from its first calibrated value "
-        "(so a slow degradation is not swallowed) [-], 0 to 0.5."
+        0.03, description="Largest relative drift of the calibrated line's prediction at the "
+        "calibration's mean load from its first value (so a slow degradation is not "
+        "swallowed) [-], 0 to 0.5."
     )
     calibration_bound: Annotated[Quantity, _Range(0.0, 0.9)] = Field(
-        0.3, description="k_cal is clamped to 1 +- this: the largest model error believed, "
-        "and the most of a pre-calibration damage it can absorb [-], 0 to 0.9."
+        0.3, description="The calibrated slope is clamped to 1 +- this: the largest model "
+        "error believed, and the most of a pre-calibration damage it can absorb [-], 0 to 0.9."
     )
     scale_prior_sd: Annotated[Quantity, _Range(0.001, 1.0)] = Field(
         0.15, description="Prior standard deviation of the onboard model's multiplicative "

@@ -12,26 +12,32 @@ a shorter memory):
    voltage saturated the current no longer carries the hinge moment. After a gate the surface
    stays gated for gate_holdoff_s, while the filters and the estimate forget it. A gated or
    lightly loaded surface reports observable = 0 and its CUSUM and acceptance restart.
-2. Calibration. Over the first calibration_s of observable flight, least squares of y = a I_h
-   + b (the whole window, no forgetting), a clamped to 1 +- calibration_bound. a absorbs any
-   multiplicative error of the hinge table or the torque constant; b an additive one (a
-   rigging / tab hinge offset, which damage does not scale, or a current-sensor offset): on a
-   lightly loaded surface a ratio-only calibration reads b as a damage that changes with
-   deflection, and the change test fires on every manoeuvre. b is taken only if I_h spread by
-   offset_excitation_a over the window (held still, slope and offset cannot be separated):
-   otherwise b = 0 and the same fit keeps running with memory calibration_tau_s until it can.
-   The fast estimate is then k = sum((y - b) I_h) / sum(I_h^2), k_cal = a. A surface
-   damaged before its calibration ends is calibrated on the damaged ratio: a damage up to the
-   bound reads healthy, a larger one reads f = 1 - (1 - f_true)/(1 - bound). Observable = 0
-   until the calibration is done: "not yet known" is not "healthy".
+2. Calibration. Over the first calibration_s of observable flight each surface fits the
+   healthy line y = a I_h + b (the whole window, no forgetting): a absorbs a multiplicative
+   error of the hinge table, the torque constant or q-bar; b an additive one (a rigging / tab
+   hinge offset, which damage does not scale, a current-sensor or potentiometer offset). The
+   fit is Bayesian (_calibrate): priors a ~ N(1, scale_prior_sd^2), b ~ N(0, (offset_prior_nm
+   / (N C_m))^2), the data weighted by their own residual, one independent sample per
+   CAL_CORR_S. A surface held still fixes only the line's value at its load: the slope stays
+   near the model's and the offset takes the difference (on an aileron in level flight a
+   3 N m offset is more than its 30 mA of aerodynamic load: a ratio-only calibration then hit
+   its bound and read every gust as damage); a surface that sweeps fixes both. a is clamped
+   to 1 +- calibration_bound. The fast estimate is k = sum((y - b) I_h) / sum(I_h^2), k_cal
+   = a. A surface damaged before its calibration ends is calibrated on the damaged line:
+   what the priors let the fit absorb reads healthy (a damage up to the bound at most), the
+   rest is graded. Observable = 0 until the calibration is done: "not yet known" is not
+   "healthy".
+   While the change test is quiet and the surface has no grade the fit goes on (memory
+   calibration_tau_s, model errors that vary slowly with flight condition), but the line's
+   prediction at the calibration's mean load may move at most calibration_drift of it (the
+   slope and offset may trade freely, that split is what the first second knew least): a
+   slow degradation is followed that far, then read as damage. The alarm freezes the line.
 3. Change test. f = 1 - k/k_cal; d = f - f_ref, f_ref being the last accepted value (0 at
    first). A two-sided CUSUM g = max(0, g + (|d| - nu) dt) with nu the larger of cusum_drift
-   and 3 sigma of d (sigma: the spread of d about its own mean, measured only while the
-   CUSUM is quiet) alarms at cusum_threshold_s.
-   While the CUSUM is quiet and the surface has no grade, k_cal keeps tracking the estimate
-   with memory calibration_tau_s (model errors that vary slowly with flight condition), but
-   never more than calibration_drift from its first value: a slow degradation is followed at
-   most that far, then read as damage. The alarm freezes k_cal.
+   and 3 sigma of d alarms at cusum_threshold_s. sigma is learnt in current, as the spread of
+   d times the fast RMS of I_h about its own mean, only while the CUSUM is quiet, and read
+   back at each sample's load: the residual model error is additive, so the ratio's noise
+   grows as 1 / load, and a sigma learnt at high load would under-read it as the load falls.
 4. Acceptance. An acceptance stretch runs from the first decidable sample on (not only after
    an alarm): the samples that stayed within +-band of the stretch's own mean (band: the
    larger of accept_band and 3 sigma of d); a sample outside starts a new one. After an
