@@ -65,6 +65,12 @@ class RobustConfig(StrictModel):
         "as a hinge moment at the surface [N m], 0.001 to 100. With little excitation the "
         "calibration keeps the slope near the model's and the offset takes the difference."
     )
+    friction_prior_nm: Annotated[Quantity, _Range(0.0001, 10.0, unit="N m")] = Field(
+        0.03, description="Prior standard deviation of the servo shaft's Coulomb friction, "
+        "motor side, which the onboard model lacks: the calibrated line carries a term c "
+        "tanh(delta' / 0.3 deg/s) for it (current in the direction of motion) [N m], "
+        "0.0001 to 10."
+    )
     resolve_step: Annotated[Quantity, _Range(0.01, 1.0)] = Field(
         0.1, description="Step of the failure rate a surface must resolve with its usual "
         "change test: while 3 sigma of its measured estimate noise exceeds this, only a "

@@ -69,23 +69,47 @@ from .airdata import onboard_qbar
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
 (_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ATSUM, _ANCT,
  _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BOFF0, _EW, _EX, _EY,
- _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET, _CYY, _EYY, _XCAL) = range(22, 60)
-N_STATE = 60
+ _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET, _CYY, _EYY, _XCAL, _SSX, _FRIC, _CS, _CSS,
+ _CSX, _CSY, _ES, _ESS, _ESX, _ESY, _PD, _PT, _FRIC0, _P00, _P01, _P02, _P11, _P12, _P22,
+ _AD, _AFULL) = range(22, 81)
+# Rows of the calibration's sums (n, x, y, xx, xy, yy, s, ss, sx, sy), of the monitor's, and
+# of its quarantine: the batch being filled, and the aged one, which enters the fit once a
+# further batch has filled without an alarm (so every sample is QUARANTINE_S to twice that
+# old when it is learnt)
+_CAL_SUMS = (_CN, _CX, _CY, _CXX, _CXY, _CYY, _CS, _CSS, _CSX, _CSY)
+_MON_SUMS = (_EW, _EX, _EY, _EXX, _EXY, _EYY, _ES, _ESS, _ESX, _ESY)
+_PEND_SUMS = tuple(range(81, 91))
+_AGED_SUMS = tuple(range(91, 101))
+N_STATE = 101
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
  P_VFRAC, P_HOLD, P_LAM_VAR, P_SCALE_SD, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
- P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM) = range(17, 37)
+ P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM, P_FRICTION_SD_NM) = range(17, 38)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 
-# Correlation time of the calibration residual (the model's error under turbulence and the
-# 5 Hz front end): one independent sample per this long weighs the data against the priors.
-CAL_CORR_S = 0.1
+# One independent sample per CAL_CORR_S weighs the calibration's data against its priors,
+# and sizes the line's covariance. Chosen on recorded detector inputs (sweep_damage,
+# sweep_uncertainty_robust and a third of sweep_healthy_robust, replayed): 0.01 to 0.05 s
+# behave alike; 0.1 s delayed the ideal plant's grades (p95 0.39 s against 0.34 s), 0.3 s
+# trusted the priors too long (52 false alarms on the third of sweep_healthy against 0).
+CAL_CORR_S = 0.03
 # Floor of the calibration residual's standard deviation [A] (about the current sensor's
 # noise after the front end): a near-perfect fit must not take the data as exact.
-CAL_NOISE_FLOOR_A = 0.002
+CAL_NOISE_FLOOR_A = 0.001
+# The shaft friction's regressor is tanh(delta' / FRICTION_RATE): the sign of the motion,
+# smoothed where the filtered rate cannot tell it (the potentiometer's noise and 0.012 deg
+# step give the 5 Hz rate about 0.1 deg/s of noise); on a flown uncertain plant the fit's
+# residual was within 4 % of its best for 0.1 to 1 deg/s.
+FRICTION_RATE = math.radians(0.3)
+# A sample enters the monitor's calibration only this long after it was taken, if the change
+# test has not alarmed since: the onset of a hit, which the CUSUM takes up to ~0.2 s to sum
+# to its alarm (a 10 % step through the 5 Hz front end), must not be learnt as healthy. (Fit
+# at once, the line took a 20 % elevator hit on the ideal plant into its friction term, the
+# surface moving to its new trim: graded 0.1.)
+QUARANTINE_S = 0.5
 
 # Memory of the deviation-noise estimate: long against a hit's settling, short against a
 # flight's changes of condition.
@@ -113,7 +137,8 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         math.radians(r.stop_margin_deg), r.voltage_fraction,
         round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S),
         r.scale_prior_sd, r.resolve_step, r.accept_tau_s, r.accept_margin,
-        r.accept_drift, SETTLE_PERIODS / cfg.filter_hz, r.offset_prior_nm]])
+        r.accept_drift, SETTLE_PERIODS / cfg.filter_hz, r.offset_prior_nm,
+        r.friction_prior_nm]])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -126,25 +151,73 @@ def _new_stretch(st, i, f, sdt):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _calibrate(n, sx, sy, sxx, sxy, syy, a0, b0, w_n, sd_a, sd_b):
-    """The healthy line y = a x + b from the sums of n samples (x the model hinge current, y
-    the measured, A), Bayesian: priors a ~ N(1, sd_a^2) (the model's multiplicative error)
-    and b ~ N(0, sd_b^2) (its additive error), the data weighted as w_n independent samples
-    per sample of noise the fit's own residual (a0, b0: the last solution, which sizes it).
+def _accumulate(st, i, sums, lam, x, y, s):
+    """Add one sample (x, y, friction regressor s) to the sums in rows ``sums``, the old
+    ones weighed by lam."""
+    vals = (1.0, x, y, x * x, x * y, y * y, s, s * s, s * x, s * y)
+    for r in range(10):
+        st[sums[r], i] = lam * st[sums[r], i] + vals[r]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _drop_pending(st, i):
+    """The quarantined samples are not healthy (an alarm) or not informative (a gate)."""
+    for r in range(10):
+        st[_PEND_SUMS[r], i] = 0.0
+    st[_PT, i] = 0.0
+    st[_AFULL, i] = 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
+    """The healthy line y = a x + b + c s from the sums in rows ``sums`` (n, x, y, xx, xy,
+    yy, s, ss, sx, sy of n samples; x the model hinge current, y the measured, A; s the
+    friction regressor), Bayesian: priors a ~ N(1, sd_a^2) (the model's multiplicative
+    error), b ~ N(0, sd_b^2) (its additive error) and c ~ N(0, sd_c^2) (the shaft's Coulomb
+    friction, which the model lacks), the data weighted as w_n independent samples per
+    sample of noise the fit's own residual (a0, b0, c0: the last solution, which sizes it).
     With little excitation the slope stays near the model's and the offset takes the
-    difference; with much the data decide both."""
-    res = (syy - 2.0 * a0 * sxy - 2.0 * b0 * sy + a0 * a0 * sxx + 2.0 * a0 * b0 * sx
-           + b0 * b0 * n) / n
+    difference; with much the data decide. Stores the solution's covariance (rows _P00 ..
+    _P22): what the line does not know yet, at loads and motions the fit has not seen."""
+    n = st[sums[0], i]
+    sx = st[sums[1], i]
+    sy = st[sums[2], i]
+    sxx = st[sums[3], i]
+    sxy = st[sums[4], i]
+    syy = st[sums[5], i]
+    ss = st[sums[6], i]
+    sss = st[sums[7], i]
+    ssx = st[sums[8], i]
+    ssy = st[sums[9], i]
+    res = (syy - 2.0 * (a0 * sxy + b0 * sy + c0 * ssy) + a0 * a0 * sxx + b0 * b0 * n
+           + c0 * c0 * sss + 2.0 * (a0 * b0 * sx + a0 * c0 * ssx + b0 * c0 * ss)) / n
     w = w_n / max(res, CAL_NOISE_FLOOR_A * CAL_NOISE_FLOOR_A)
     pa = 1.0 / (sd_a * sd_a)
-    pb = 1.0 / (sd_b * sd_b)
+    # normal equations M p = r of the weighted data and the priors
     m00 = w * sxx + pa
     m01 = w * sx
-    m11 = w * n + pb
+    m02 = w * ssx
+    m11 = w * n + 1.0 / (sd_b * sd_b)
+    m12 = w * ss
+    m22 = w * sss + 1.0 / (sd_c * sd_c)
     r0 = w * sxy + pa
     r1 = w * sy
-    det = m00 * m11 - m01 * m01
-    return (r0 * m11 - m01 * r1) / det, (m00 * r1 - m01 * r0) / det
+    r2 = w * ssy
+    c00 = m11 * m22 - m12 * m12
+    c01 = m02 * m12 - m01 * m22
+    c02 = m01 * m12 - m02 * m11
+    c11 = m00 * m22 - m02 * m02
+    c12 = m02 * m01 - m00 * m12
+    c22 = m00 * m11 - m01 * m01
+    det = m00 * c00 + m01 * c01 + m02 * c02
+    st[_P00, i] = c00 / det
+    st[_P01, i] = c01 / det
+    st[_P02, i] = c02 / det
+    st[_P11, i] = c11 / det
+    st[_P12, i] = c12 / det
+    st[_P22, i] = c22 / det
+    return ((r0 * c00 + r1 * c01 + r2 * c02) / det, (r0 * c01 + r1 * c11 + r2 * c12) / det,
+            (r0 * c02 + r1 * c12 + r2 * c22) / det)
 
 
 @njit(cache=True, nogil=True)
@@ -171,14 +244,18 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         sxx = lam * st[_SXX, i] + i_hinge * i_hinge
         sw = lam * st[_SW, i] + 1.0
         sx = lam * st[_SX, i] + i_hinge
+        sfr = math.tanh(st[_FD2, i] / FRICTION_RATE)
+        ssx = lam * st[_SSX, i] + sfr * i_hinge
+        st[_SSX, i] = ssx
         st[_SXY, i] = sxy
         st[_SXX, i] = sxx
         st[_SW, i] = sw
         st[_SX, i] = sx
         loaded = sxx > 0.0 and math.sqrt(sxx / sw) >= min_cur
-        # the calibrated offset b comes off the measured current before the ratio is taken:
-        # sum((y - b) x) = sxy - b sum(x)
-        k_fast = (sxy - st[_BOFF, i] * sx) / sxx if sxx > 0.0 else np.nan
+        # the calibrated offset b and friction c s come off the measured current before the
+        # ratio is taken: sum((y - b - c s) x) = sxy - b sum(x) - c sum(s x)
+        k_fast = ((sxy - st[_BOFF, i] * sx - st[_FRIC, i] * ssx) / sxx if sxx > 0.0
+                  else np.nan)
 
         gear = meta[5, i]
         u_est = meta[M_RA, i] * st[_FI1, i] + meta[M_CE, i] * gear * st[_FD2, i]
@@ -196,33 +273,26 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             out[3, i] = 0.0
             out[4, i] = np.nan
             if observable:
-                st[_CXY, i] += y * i_hinge
-                st[_CXX, i] += i_hinge * i_hinge
-                st[_CX, i] += i_hinge
-                st[_CY, i] += y
-                st[_CYY, i] += y * y
-                st[_CN, i] += 1.0
+                _accumulate(st, i, _CAL_SUMS, 1.0, i_hinge, y, sfr)
                 st[_CT, i] += sdt
                 if st[_CT, i] >= par[P_CAL_S]:
                     bound = par[P_BOUND]
                     n = st[_CN, i]
-                    sd_b = par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i])
-                    a, b = 1.0, 0.0
+                    a, b, c = 1.0, 0.0, 0.0
                     for _ in range(2):  # the second pass weighs the data by the first's fit
-                        a, b = _calibrate(n, st[_CX, i], st[_CY, i], st[_CXX, i], st[_CXY, i],
-                                          st[_CYY, i], a, b, w_n, par[P_SCALE_SD], sd_b)
+                        a, b, c = _calibrate(st, i, _CAL_SUMS, a, b, c, w_n, par[P_SCALE_SD],
+                                             par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i]),
+                                             par[P_FRICTION_SD_NM] / meta[4, i])
                     a = min(max(a, 1.0 - bound), 1.0 + bound)
                     st[_KCAL, i] = a
                     st[_KCAL0, i] = a
                     st[_BOFF, i] = b
                     st[_BOFF0, i] = b
+                    st[_FRIC, i] = c
+                    st[_FRIC0, i] = c
                     st[_XCAL, i] = math.sqrt(st[_CXX, i] / n)
-                    st[_EW, i] = n
-                    st[_EX, i] = st[_CX, i]
-                    st[_EY, i] = st[_CY, i]
-                    st[_EXX, i] = st[_CXX, i]
-                    st[_EXY, i] = st[_CXY, i]
-                    st[_EYY, i] = st[_CYY, i]
+                    for r in range(10):  # the monitor's fit goes on from the calibration's
+                        st[_MON_SUMS[r], i] = st[_CAL_SUMS[r], i]
                     st[_MODE, i] = _MONITOR
             continue
 
@@ -235,6 +305,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             st[_ANCT, i] = 0.0
             st[_DPREV, i] = 0.0
             st[_RESOLVED, i] = 0.0
+            _drop_pending(st, i)
             continue
         d = f - st[_FREF, i]
         # The estimate's noise is learnt in current (the deviation times the fast RMS of the
@@ -249,7 +320,15 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         # Beyond that (a lightly loaded surface whose ratio is mostly noise and unmodelled
         # offset, or a noisy flight condition) it decides only a change of twice its usual
         # allowance, so a large hit is still graded while the noise no longer alarms.
-        nu = max(par[P_NU], 3.0 * sigma)
+        # The change test also allows for what the calibrated line does not know at this
+        # load and motion (its covariance): a surface calibrated while held still knows its
+        # line only at that load, and sweeping away from it is not a hit (the test waits,
+        # the line learns on). Only the allowance: a hit is far beyond it, and the
+        # acceptance is sized by the estimate's noise.
+        var_line = (st[_P00, i] * i_hinge * i_hinge + st[_P11, i] + st[_P22, i] * sfr * sfr
+                    + 2.0 * (st[_P01, i] * i_hinge + st[_P02, i] * i_hinge * sfr
+                             + st[_P12, i] * sfr))
+        nu = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_line, 0.0)) / xr)
         decidable = st[_VCNT, i] * sdt >= NOISE_TAU_S
         if decidable and 3.0 * sigma > par[P_RESOLVE]:
             nu = 2.0 * nu
@@ -293,6 +372,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         if mode == _MONITOR:
             if decidable and (gp > h or gn > h):
                 st[_MODE, i] = _CHANGED
+                _drop_pending(st, i)
             elif (gp < 0.5 * h and gn < 0.5 * h) or not decidable:
                 # noise about the deviation's own mean, learnt only while the test is quiet
                 # (a rising hit, or a steady bias, must not widen the test that should see
@@ -312,31 +392,48 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     st[_VCNT, i] += 1.0
                 if decidable and st[_GRADE, i] == 0.0:
                     # the calibration goes on learning, with memory calibration_tau_s, but
-                    # its line may move at most calibration_drift from the first one (slope,
-                    # and prediction at the calibration's load): a slow degradation is
-                    # followed that far, then read as damage
+                    # its prediction at the calibration's mean load and motion may move at
+                    # most calibration_drift of it (slope, offset and friction trade freely:
+                    # that split is what the first second knew least): a slow degradation
+                    # is followed that far, then read as damage
                     lc = par[P_LAM_CAL]
-                    st[_EW, i] = lc * st[_EW, i] + 1.0
-                    st[_EX, i] = lc * st[_EX, i] + i_hinge
-                    st[_EY, i] = lc * st[_EY, i] + y
-                    st[_EXX, i] = lc * st[_EXX, i] + i_hinge * i_hinge
-                    st[_EXY, i] = lc * st[_EXY, i] + y * i_hinge
-                    st[_EYY, i] = lc * st[_EYY, i] + y * y
-                    sd_b = par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i])
-                    a, b = _calibrate(st[_EW, i], st[_EX, i], st[_EY, i], st[_EXX, i],
-                                      st[_EXY, i], st[_EYY, i], st[_KCAL, i], st[_BOFF, i],
-                                      w_n, par[P_SCALE_SD], sd_b)
+                    if st[_PT, i] == 0.0:
+                        st[_PD, i] = 1.0
+                    _accumulate(st, i, _PEND_SUMS, lc, i_hinge, y, sfr)
+                    st[_PD, i] *= lc
+                    st[_PT, i] += sdt
+                    if st[_PT, i] < QUARANTINE_S:
+                        continue
+                    aged = st[_AFULL, i] > 0.0
+                    for r in range(10):
+                        if aged:
+                            st[_MON_SUMS[r], i] = (st[_AD, i] * st[_MON_SUMS[r], i]
+                                                   + st[_AGED_SUMS[r], i])
+                        st[_AGED_SUMS[r], i] = st[_PEND_SUMS[r], i]
+                        st[_PEND_SUMS[r], i] = 0.0
+                    st[_AD, i] = st[_PD, i]
+                    st[_AFULL, i] = 1.0
+                    st[_PT, i] = 0.0
+                    if not aged:
+                        continue
+                    a, b, c = _calibrate(st, i, _MON_SUMS, st[_KCAL, i], st[_BOFF, i],
+                                         st[_FRIC, i], w_n, par[P_SCALE_SD],
+                                         par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i]),
+                                         par[P_FRICTION_SD_NM] / meta[4, i])
                     k0 = st[_KCAL0, i]
                     bound = par[P_BOUND]
                     a = min(max(a, 1.0 - bound), 1.0 + bound)
                     lim = par[P_DRIFT] * abs(k0) * st[_XCAL, i]
-                    moved = (a - k0) * st[_CX, i] / st[_CN, i] + (b - st[_BOFF0, i])
+                    n = st[_CN, i]
+                    moved = ((a - k0) * st[_CX, i] / n + (b - st[_BOFF0, i])
+                             + (c - st[_FRIC0, i]) * st[_CS, i] / n)
                     if moved > lim:
                         b -= moved - lim
                     elif moved < -lim:
                         b -= moved + lim
                     st[_KCAL, i] = a
                     st[_BOFF, i] = b
+                    st[_FRIC, i] = c
             continue
         if not decidable:
             continue
