@@ -13,12 +13,15 @@ a shorter memory):
    stays gated for gate_holdoff_s, while the filters and the estimate forget it. A gated or
    lightly loaded surface reports observable = 0 and its CUSUM and acceptance restart.
 2. Calibration. Over the first calibration_s of observable flight each surface fits the
-   healthy line y = a I_h + b (the whole window, no forgetting): a absorbs a multiplicative
-   error of the hinge table, the torque constant or q-bar; b an additive one (a rigging / tab
-   hinge offset, which damage does not scale, a current-sensor or potentiometer offset). The
-   fit is Bayesian (_calibrate): priors a ~ N(1, scale_prior_sd^2), b ~ N(0, (offset_prior_nm
-   / (N C_m))^2), the data weighted by their own residual, one independent sample per
-   CAL_CORR_S. A surface held still fixes only the line's value at its load: the slope stays
+   healthy line y = a I_h + b + c s (the whole window, no forgetting): a absorbs a
+   multiplicative error of the hinge table, the torque constant or q-bar; b an additive one
+   (a rigging / tab hinge offset, which damage does not scale, a current-sensor or
+   potentiometer offset); c the servo shaft's Coulomb friction, which the model lacks, with
+   s = tanh(delta' / FRICTION_RATE) the sign of the motion (on the uncertain plant it was the
+   largest error left: 7 - 11 mA on an elevator's 200 mA, flipping with every reversal, and
+   the motor test named it a weak winding). The fit is Bayesian (_calibrate): priors a ~ N(1,
+   scale_prior_sd^2), b ~ N(0, (offset_prior_nm / (N C_m))^2), c ~ N(0, (friction_prior_nm /
+   C_m)^2), the data weighted by their own residual, one independent sample per CAL_CORR_S. A surface held still fixes only the line's value at its load: the slope stays
    near the model's and the offset takes the difference (on an aileron in level flight a
    3 N m offset is more than its 30 mA of aerodynamic load: a ratio-only calibration then hit
    its bound and read every gust as damage); a surface that sweeps fixes both. a is clamped
@@ -28,13 +31,17 @@ a shorter memory):
    rest is graded. Observable = 0 until the calibration is done: "not yet known" is not
    "healthy".
    While the change test is quiet and the surface has no grade the fit goes on (memory
-   calibration_tau_s, model errors that vary slowly with flight condition), but the line's
-   prediction at the calibration's mean load may move at most calibration_drift of it (the
-   slope and offset may trade freely, that split is what the first second knew least): a
-   slow degradation is followed that far, then read as damage. The alarm freezes the line.
+   calibration_tau_s, model errors that vary slowly with flight condition), each sample
+   QUARANTINE_S to twice that after it was taken, if no alarm came since (the onset of a hit
+   must not be learnt as healthy), and the line's prediction at the calibration's mean load
+   and motion may move at most calibration_drift of it (slope, offset and friction may trade
+   freely, that split is what the first second knew least): a slow degradation is followed
+   that far, then read as damage. The alarm freezes the line.
 3. Change test. f = 1 - k/k_cal; d = f - f_ref, f_ref being the last accepted value (0 at
    first). A two-sided CUSUM g = max(0, g + (|d| - nu) dt) with nu the larger of cusum_drift
-   and 3 sigma of d alarms at cusum_threshold_s. sigma is learnt in current, as the spread of
+   and 3 sqrt(sigma^2 + the line's variance at this load and motion, from the fit's
+   covariance, over the load) alarms at cusum_threshold_s: a surface calibrated held still
+   knows its line only at that load, and sweeping away from it is not a hit. sigma is learnt in current, as the spread of
    d times the fast RMS of I_h about its own mean, only while the CUSUM is quiet, and read
    back at each sample's load: the residual model error is additive, so the ratio's noise
    grows as 1 / load, and a sigma learnt at high load would under-read it as the load falls.
