@@ -17,34 +17,38 @@ a shorter memory):
    multiplicative error of the hinge table, the torque constant or q-bar; b an additive one
    (a rigging / tab hinge offset, which damage does not scale, a current-sensor or
    potentiometer offset); c the servo shaft's Coulomb friction, which the model lacks, with
-   s = tanh(delta' / FRICTION_RATE) the sign of the motion (on the uncertain plant it was the
-   largest error left: 7 - 11 mA on an elevator's 200 mA, flipping with every reversal, and
-   the motor test named it a weak winding). The fit is Bayesian (_calibrate): priors a ~ N(1,
-   scale_prior_sd^2), b ~ N(0, (offset_prior_nm / (N C_m))^2), c ~ N(0, (friction_prior_nm /
-   C_m)^2), the data weighted by their own residual, one independent sample per CAL_CORR_S. A surface held still fixes only the line's value at its load: the slope stays
-   near the model's and the offset takes the difference (on an aileron in level flight a
-   3 N m offset is more than its 30 mA of aerodynamic load: a ratio-only calibration then hit
-   its bound and read every gust as damage); a surface that sweeps fixes both. a is clamped
-   to 1 +- calibration_bound. The fast estimate is k = sum((y - b) I_h) / sum(I_h^2), k_cal
-   = a. A surface damaged before its calibration ends is calibrated on the damaged line:
-   what the priors let the fit absorb reads healthy (a damage up to the bound at most), the
-   rest is graded. Observable = 0 until the calibration is done: "not yet known" is not
-   "healthy".
+   s = tanh(delta' / FRICTION_RATE) the sign of the motion (on the uncertain plant it was
+   the largest error left: 7 - 11 mA on an elevator's 200 mA, flipping with every reversal,
+   and the motor test named it a weak winding). The fit is Bayesian (_calibrate): priors a ~
+   N(1, scale_prior_sd^2), b ~ N(0, (offset_prior_nm / (N C_m))^2), c ~ N(0,
+   (friction_prior_nm / C_m)^2), the data weighted by their own residual, one independent
+   sample per CAL_CORR_S. A surface held still fixes only the line's value at its load: the
+   slope stays near the model's and the offset takes the difference (on an aileron in level
+   flight a 3 N m offset is more than its 30 mA of aerodynamic load: a ratio-only
+   calibration then hit its bound and read every gust as damage); a surface that sweeps
+   fixes both. a is clamped to 1 +- calibration_bound. The fast estimate is k = sum((y - b -
+   c s) I_h) / sum(I_h^2), k_cal = a. A surface damaged before its calibration ends is
+   calibrated on the damaged line: what the priors let the fit absorb reads healthy (a
+   damage up to the bound at most), the rest is graded. Observable = 0 until the calibration
+   is done: "not yet known" is not "healthy".
    While the change test is quiet and the surface has no grade the fit goes on (memory
    calibration_tau_s, model errors that vary slowly with flight condition), each sample
    QUARANTINE_S to twice that after it was taken, if no alarm came since (the onset of a hit
-   must not be learnt as healthy), and the line's prediction at the calibration's mean load
-   and motion may move at most calibration_drift of it (slope, offset and friction may trade
-   freely, that split is what the first second knew least): a slow degradation is followed
-   that far, then read as damage. The alarm freezes the line.
+   must not be learnt as healthy). The line's prediction at the calibration's mean load and
+   motion may move at most calibration_drift of it (slope, offset and friction may trade
+   freely there, that split is what the first second knew least), and the slope at most
+   calibration_drift plus twice the calibration's own uncertainty of it (a load that swings
+   about zero, a probed rudder's, has a mean-load prediction no slope changes): a slow
+   degradation is followed that far, then read as damage. The alarm freezes the line.
 3. Change test. f = 1 - k/k_cal; d = f - f_ref, f_ref being the last accepted value (0 at
    first). A two-sided CUSUM g = max(0, g + (|d| - nu) dt) with nu the larger of cusum_drift
    and 3 sqrt(sigma^2 + the line's variance at this load and motion, from the fit's
-   covariance, over the load) alarms at cusum_threshold_s: a surface calibrated held still
-   knows its line only at that load, and sweeping away from it is not a hit. sigma is learnt in current, as the spread of
-   d times the fast RMS of I_h about its own mean, only while the CUSUM is quiet, and read
-   back at each sample's load: the residual model error is additive, so the ratio's noise
-   grows as 1 / load, and a sigma learnt at high load would under-read it as the load falls.
+   covariance) / load alarms at cusum_threshold_s: a surface calibrated held still knows its
+   line only at that load, and sweeping away from it is not a hit. sigma is learnt in
+   current, as the spread of d times the fast RMS of I_h about its own mean, only while the
+   CUSUM is quiet, and read back at each sample's load: the residual model error is
+   additive, so the ratio's noise grows as 1 / load, and a sigma learnt at high load would
+   under-read it as the load falls.
 4. Acceptance. An acceptance stretch runs from the first decidable sample on (not only after
    an alarm): the samples that stayed within +-band of the stretch's own mean (band: the
    larger of accept_band and 3 sigma of d); a sample outside starts a new one. After an
@@ -78,16 +82,16 @@ from .airdata import onboard_qbar
  _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BOFF0, _EW, _EX, _EY,
  _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET, _CYY, _EYY, _XCAL, _SSX, _FRIC, _CS, _CSS,
  _CSX, _CSY, _ES, _ESS, _ESX, _ESY, _PD, _PT, _FRIC0, _P00, _P01, _P02, _P11, _P12, _P22,
- _AD, _AFULL) = range(22, 81)
+ _AD, _AFULL, _SDA0) = range(22, 82)
 # Rows of the calibration's sums (n, x, y, xx, xy, yy, s, ss, sx, sy), of the monitor's, and
 # of its quarantine: the batch being filled, and the aged one, which enters the fit once a
 # further batch has filled without an alarm (so every sample is QUARANTINE_S to twice that
 # old when it is learnt)
 _CAL_SUMS = (_CN, _CX, _CY, _CXX, _CXY, _CYY, _CS, _CSS, _CSX, _CSY)
 _MON_SUMS = (_EW, _EX, _EY, _EXX, _EXY, _EYY, _ES, _ESS, _ESX, _ESY)
-_PEND_SUMS = tuple(range(81, 91))
-_AGED_SUMS = tuple(range(91, 101))
-N_STATE = 101
+_PEND_SUMS = tuple(range(82, 92))
+_AGED_SUMS = tuple(range(92, 102))
+N_STATE = 102
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
@@ -297,6 +301,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     st[_BOFF0, i] = b
                     st[_FRIC, i] = c
                     st[_FRIC0, i] = c
+                    st[_SDA0, i] = math.sqrt(st[_P00, i])
                     st[_XCAL, i] = math.sqrt(st[_CXX, i] / n)
                     for r in range(10):  # the monitor's fit goes on from the calibration's
                         st[_MON_SUMS[r], i] = st[_CAL_SUMS[r], i]
@@ -429,7 +434,11 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                                          par[P_FRICTION_SD_NM] / meta[4, i])
                     k0 = st[_KCAL0, i]
                     bound = par[P_BOUND]
-                    a = min(max(a, 1.0 - bound), 1.0 + bound)
+                    # the slope itself may move calibration_drift plus twice what the
+                    # calibration did not know of it (a surface whose load swings about zero,
+                    # a probed rudder, has a mean-load prediction that no slope changes)
+                    da = par[P_DRIFT] * abs(k0) + 2.0 * st[_SDA0, i]
+                    a = min(max(a, k0 - da, 1.0 - bound), k0 + da, 1.0 + bound)
                     lim = par[P_DRIFT] * abs(k0) * st[_XCAL, i]
                     n = st[_CN, i]
                     moved = ((a - k0) * st[_CX, i] / n + (b - st[_BOFF0, i])
