@@ -277,3 +277,30 @@ def test_noise_follows_the_load(model, tables_actuators) -> None:
         (t, g), = grades(out, s)
         assert g == pytest.approx(0.5)
         assert 0.0 < t - 8.0 <= 0.5
+
+
+def test_slow_degradation_of_a_load_swinging_about_zero(model, tables_actuators) -> None:
+    """A rudder swept 3 deg at 1 Hz about zero (a probed rudder's load: its mean is nil, so
+    the line's mean-load prediction, which calibration_drift bounds, does not see a slope
+    change) loses 40 % over 20 s: the slope's own drift bound keeps the calibration from
+    following it, and the noise estimate takes d's mean in the ratio (a bias is not noise
+    however the load swings), so the rudder is graded as it degrades, ending within one
+    step. Measured before either: no output (the line followed the loss, then the noise
+    estimate read the growing bias times the swinging load as noise, 3 sigma 0.56)."""
+    tables, actuators = tables_actuators
+    det = FailureDetector(ROBUST, model, DT)
+    fs = flight_state()
+    w = 2.0 * math.pi * 1.0
+    inertia = np.array([m.j_eq_kgm2 * m.gear_ratio / m.cm_nm_per_a for m in model.motors])
+    noise = np.random.default_rng(3).normal(0.0, 0.002, (round(26.0 / DT), len(SURFACES)))
+    for j in range(noise.shape[0]):
+        t = j * DT
+        d_deg = 3.0 * math.sin(w * t)
+        acc = -math.radians(3.0) * w * w * math.sin(w * t)
+        k = 1.0 - 0.4 * min(max(t - 2.0, 0.0) / 20.0, 1.0)
+        ih = healthy_hinge_current(tables, actuators, d_deg)
+        det.update(k * ih + inertia * acc + noise[j],
+                   np.full(len(SURFACES), math.radians(d_deg)), fs)
+    g = grades(det.outputs, SURFACES.index("rudder"))
+    assert g, "a 40 % slow loss produced no output"
+    assert abs(g[-1][1] - 0.4) <= 0.1 + 1e-9

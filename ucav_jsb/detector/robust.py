@@ -45,10 +45,12 @@ a shorter memory):
    and 3 sqrt(sigma^2 + the line's variance at this load and motion, from the fit's
    covariance) / load alarms at cusum_threshold_s: a surface calibrated held still knows its
    line only at that load, and sweeping away from it is not a hit. sigma is learnt in
-   current, as the spread of d times the fast RMS of I_h about its own mean, only while the
+   current, as the spread of d about its own mean times the fast RMS of I_h, only while the
    CUSUM is quiet, and read back at each sample's load: the residual model error is
    additive, so the ratio's noise grows as 1 / load, and a sigma learnt at high load would
-   under-read it as the load falls.
+   under-read it as the load falls. (The mean is d's, in the ratio: a bias times a load that
+   swings is not noise.) While a surface has no grade its reference f_ref stays 0 (its
+   calibration is what follows a healthy drift).
 4. Acceptance. An acceptance stretch runs from the first decidable sample on (not only after
    an alarm): the samples that stayed within +-band of the stretch's own mean (band: the
    larger of accept_band and 3 sigma of d); a sample outside starts a new one. After an
@@ -391,15 +393,17 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 # it) or before any decision (a bias present then is in the mean, not the
                 # spread, and is decided as soon as decisions begin)
                 lv = par[P_LAM_VAR]
-                da = d * xr
-                e2 = (da - st[_DMEAN, i]) * (da - st[_DMEAN, i])
+                # the mean is d's own (a bias is not noise, however the load swings), the
+                # spread about it in current
+                da = (d - st[_DMEAN, i]) * xr
+                e2 = da * da
                 # Truncated at 3 sigma once known: the rising edge of a hit, which the CUSUM
                 # has not yet summed to its alarm, must not widen the test that sees it.
                 # (Capping instead of skipping lets sigma grow by a fixed fraction per
                 # sample for as long as a step lasts: measured, 0.03 -> 0.23 within 0.2 s
                 # of a rudder hit, which then took 2.1 s to grade.)
                 if st[_VCNT, i] * sdt < NOISE_TAU_S or e2 <= 9.0 * st[_VAR, i]:
-                    st[_DMEAN, i] = lv * st[_DMEAN, i] + (1.0 - lv) * da
+                    st[_DMEAN, i] = lv * st[_DMEAN, i] + (1.0 - lv) * d
                     st[_VAR, i] = lv * st[_VAR, i] + (1.0 - lv) * e2
                     st[_VCNT, i] += 1.0
                 if decidable and st[_GRADE, i] == 0.0:
@@ -483,7 +487,11 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     events[n_events, 2] = v
                     events[n_events, 3] = ng
                     n_events += 1
-            st[_FREF, i] = v
+            # a healthy surface's reference stays 0: its calibration, which goes on learning
+            # while it has no grade, is what follows a slowly changing model error (an
+            # accepted -0.07 kept as reference set the healthy estimate 0.07 off it, and the
+            # next manoeuvre's transient was graded)
+            st[_FREF, i] = v if st[_GRADE, i] != 0.0 else 0.0
             st[_MODE, i] = _MONITOR
             st[_GP, i] = 0.0
             st[_GN, i] = 0.0
