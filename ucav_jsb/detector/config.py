@@ -51,8 +51,10 @@ class RobustConfig(StrictModel):
         "swallowed) [-], 0 to 0.5."
     )
     calibration_bound: Annotated[Quantity, _Range(0.0, 0.9)] = Field(
-        0.3, description="The calibrated slope is clamped to 1 +- this: the largest model "
-        "error believed, and the most of a pre-calibration damage it can absorb [-], 0 to 0.9."
+        0.4, description="The calibrated slope is clamped to 1 +- this: the largest model "
+        "error believed (0.3 clamped a flown aileron of hinge scale 0.67, a 3.3 sigma draw of "
+        "sweep_healthy's N(1, 0.1), and graded it 0.1), and the most of a pre-calibration "
+        "damage it can absorb [-], 0 to 0.9."
     )
     scale_prior_sd: Annotated[Quantity, _Range(0.001, 1.0)] = Field(
         0.15, description="Prior standard deviation of the onboard model's multiplicative "
