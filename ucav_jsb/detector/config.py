@@ -38,8 +38,8 @@ class RobustConfig(StrictModel):
     saturation gating (README, "The detector")."""
 
     calibration_s: Annotated[Quantity, _Range(0.1, 60.0, unit="s")] = Field(
-        1.0, description="Observable flight time that learns each surface's healthy ratio "
-        "k_cal = measured / model current before any diagnosis [s], 0.1 to 60."
+        1.0, description="Observable flight time that learns each surface's healthy line "
+        "(measured = a model + b + c friction current) before any diagnosis [s], 0.1 to 60."
     )
     calibration_tau_s: Annotated[Quantity, _Range(0.5, 1000.0, unit="s")] = Field(
         10.0, description="Memory with which the calibrated line keeps learning on a quiet, "
