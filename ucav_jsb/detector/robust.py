@@ -109,8 +109,9 @@ M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 # behave alike; 0.1 s delayed the ideal plant's grades (p95 0.39 s against 0.34 s), 0.3 s
 # trusted the priors too long (52 false alarms on the third of sweep_healthy against 0).
 CAL_CORR_S = 0.03
-# Floor of the calibration residual's standard deviation [A] (about the current sensor's
-# noise after the front end): a near-perfect fit must not take the data as exact.
+# Floor of the calibration residual's standard deviation [A]: a near-perfect fit must not
+# take the data as exact. It did not bind on the recorded flights (0.3 mA and 1 mA gave the
+# same outcomes: the fitted residuals are larger).
 CAL_NOISE_FLOOR_A = 0.001
 # The shaft friction's regressor is tanh(delta' / FRICTION_RATE): the sign of the motion,
 # smoothed where the filtered rate cannot tell it (the potentiometer's noise and 0.012 deg
