@@ -82,18 +82,18 @@ from .airdata import onboard_qbar
 # State rows after the front end's (0..21, shared layout with the paper's kernel)
 (_SXY, _SXX, _SW, _CXY, _CXX, _CT, _KCAL, _KCAL0, _MODE, _GP, _GN, _VAR, _ATSUM, _ANCT,
  _ASUM, _ACNT, _GRADE, _FREF, _HOLD, _DMEAN, _SX, _CX, _CY, _CN, _BOFF, _BOFF0, _EW, _EX, _EY,
- _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET, _CYY, _EYY, _XCAL, _SSX, _FRIC, _CS, _CSS,
+ _EXX, _EXY, _VCNT, _DPREV, _RESOLVED, _QUIET, _CYY, _EYY, _SSX, _FRIC, _CS, _CSS,
  _CSX, _CSY, _ES, _ESS, _ESX, _ESY, _PD, _PT, _FRIC0, _P00, _P01, _P02, _P11, _P12, _P22,
- _AD, _AFULL, _SDA0) = range(22, 82)
+ _AD, _AFULL, _SDA0) = range(22, 81)
 # Rows of the calibration's sums (n, x, y, xx, xy, yy, s, ss, sx, sy), of the monitor's, and
 # of its quarantine: the batch being filled, and the aged one, which enters the fit once a
 # further batch has filled without an alarm (so every sample is QUARANTINE_S to twice that
 # old when it is learnt)
 _CAL_SUMS = (_CN, _CX, _CY, _CXX, _CXY, _CYY, _CS, _CSS, _CSX, _CSY)
 _MON_SUMS = (_EW, _EX, _EY, _EXX, _EXY, _EYY, _ES, _ESS, _ESX, _ESY)
-_PEND_SUMS = tuple(range(82, 92))
-_AGED_SUMS = tuple(range(92, 102))
-N_STATE = 102
+_PEND_SUMS = tuple(range(81, 91))
+_AGED_SUMS = tuple(range(91, 101))
+N_STATE = 101
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
@@ -305,7 +305,6 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     st[_FRIC, i] = c
                     st[_FRIC0, i] = c
                     st[_SDA0, i] = math.sqrt(st[_P00, i])
-                    st[_XCAL, i] = math.sqrt(st[_CXX, i] / n)
                     for r in range(10):  # the monitor's fit goes on from the calibration's
                         st[_MON_SUMS[r], i] = st[_CAL_SUMS[r], i]
                     st[_MODE, i] = _MONITOR
@@ -444,8 +443,8 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     # a probed rudder, has a mean-load prediction that no slope changes)
                     da = par[P_DRIFT] * abs(k0) + 2.0 * st[_SDA0, i]
                     a = min(max(a, k0 - da, 1.0 - bound), k0 + da, 1.0 + bound)
-                    lim = par[P_DRIFT] * abs(k0) * st[_XCAL, i]
-                    n = st[_CN, i]
+                    n = st[_CN, i]  # the calibration's sums stay as they were at its end
+                    lim = par[P_DRIFT] * abs(k0) * math.sqrt(st[_CXX, i] / n)
                     moved = ((a - k0) * st[_CX, i] / n + (b - st[_BOFF0, i])
                              + (c - st[_FRIC0, i]) * st[_CS, i] / n)
                     if moved > lim:
