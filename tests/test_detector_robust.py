@@ -304,3 +304,29 @@ def test_slow_degradation_of_a_load_swinging_about_zero(model, tables_actuators)
     g = grades(det.outputs, SURFACES.index("rudder"))
     assert g, "a 40 % slow loss produced no output"
     assert abs(g[-1][1] - 0.4) <= 0.1 + 1e-9
+
+
+def test_a_graded_large_loss_is_not_renamed_floating_as_its_load_falls() -> None:
+    """A case of sweep_uncertainty_robust (its draw rounded): 90 % of the left aileron shot
+    away in the bank sine, on a plant whose potentiometer reads 0.06 deg off. That offset puts
+    the model's load where the surface is not, an error the hit scales with the load, so the
+    estimate of the 10 % left reads 0.92 at 390 mA of model load and ~1.0 at 80 mA. Graded 0.9
+    at the hit, it was renamed floating 1.0 s later (before this rule: ``unstable``); a loss
+    grade held now keeps the isolator's floating test off, and the one output stays."""
+    result = ucav_jsb.simulate({
+        "aircraft": "ucav", "duration_s": 13.0, "turbulence": "light", "sensors": {"seed": 0},
+        "initial": {"altitude_m": 6000.0, "airspeed_mps": 200.0, "heading_deg": 0.0},
+        "commands": {"roll_deg": {"kind": "sine", "amplitude": 15.0, "period_s": 6.0,
+                                  "start_s": 0.5}},
+        "damage": [{"at_s": 7.0, "surface": "aileron_left", "failure_rate": 0.9}],
+        "plant": {"hinge_scale": {"aileron_left": 0.95}, "hinge_offset_nm": -0.03,
+                  "motor": {"resistance_scale": 0.96, "coulomb_friction_nm": 0.028,
+                            "viscous_friction_nm_s": 0.0005},
+                  "current_sensor": {"offset_a": 0.0048, "gain": 0.997},
+                  "potentiometer": {"offset_deg": 0.058}},
+        "atmosphere": {"wind_mps": {"north": -2.1, "east": -3.0}},
+        "detector": {"method": "robust"}})
+    (event,) = result.summary["events"]
+    assert event["outcome"] == "detected", result.summary["detector_outputs"]
+    assert event["detected_grade"] == pytest.approx(0.9)
+    assert [o["kind"] for o in result.summary["detector_outputs"]] == ["loss"]

@@ -40,7 +40,8 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
   loop's own PID would pull it off the stop;
 - ``floating``: the hinge load is gone entirely: the estimator's running failure rate at or
   above FLOAT_FAILURE, steady within max_change, observable, tracking and off the stops
-  (LOAD_STOP_MARGIN_DEG), for FLOAT_CONFIRM_S, with an estimate that resolves it (the
+  (LOAD_STOP_MARGIN_DEG), for FLOAT_CONFIRM_S, on a surface that holds no loss grade (a
+  further loss is the estimator's regrade), with an estimate that resolves it (the
   robust method's 3 sigma noise at most FLOAT_MAX_NOISE, or a load well above a rigging
   offset's current, FLOAT_OFFSET_*). The potentiometer sits on the gear output,
   which goes on following the command with no load; what is left is the motor's and the
@@ -338,8 +339,14 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
         # vanishes, leaving the motor's and gear's own inertia current)
         fe = f_est[i]
         resolves = not (noise[i] > par[43]) or abs(st[_XS, i]) >= meta[9, i]
+        # Only on a surface that holds no loss grade: one graded a partial loss that later
+        # reads "all gone" without a new change is its estimate moving with the load by an
+        # error the hit scaled (measured on sweep_uncertainty_robust: 0.9 losses in the bank
+        # sine read 0.92 at 390 mA and 1.0 at 80 mA of model load, named floating 0.5-1 s
+        # after the right grade); a further loss is a change, regraded by the estimator,
+        # whose grade path names floating when its accepted value is FLOAT_FAILURE or more.
         if (observable[i] > 0.5 and math.isfinite(fe) and par[17] <= fe <= par[18]
-                and tracking and off_stop and resolves):
+                and tracking and off_stop and resolves and grade[i] == 0.0):
             if st[_T_FLOAT, i] == 0.0:
                 st[_ULO, i] = fe
                 st[_UHI, i] = fe
