@@ -1,6 +1,7 @@
 # sweep_faults.yaml with a continuous jam probe: the flight computer adds 0.4 deg at 2 Hz to
 # the elevators' and ailerons' commands all flight long (detector.probe when: always; each
-# left/right pair in antiphase), so a surface jammed where its command rests is seen within a
+# left/right pair so its moments about its own axis cancel: elevators in antiphase, ailerons in
+# phase), so a surface jammed where its command rests is seen within a
 # fraction of a period. The rudder is left out: at 2 Hz its inertial current exceeds its
 # hinge current (43 vs 28 mA rms at 0.5 deg), and a weakened winding then reads as a loss to
 # the hinge-current ratio; its jams show anyway, through the yaw the others' probe excites.

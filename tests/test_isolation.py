@@ -336,3 +336,27 @@ def test_one_compiled_call_per_sample_gives_the_separate_calls_outputs(recorded_
     assert one_call.outputs == separate.outputs
     kinds = {c for *_, c in one_call.outputs}
     assert {FAULT_CODE["loss"], FAULT_CODE["oscillatory"]} <= kinds  # both paths exercised
+
+
+def test_the_aileron_pair_is_probed_in_phase_so_its_roll_input_cancels() -> None:
+    # trailing edges down together, the two ailerons roll the aircraft opposite ways, so the
+    # pair is probed in phase (a flap-like input) and the bank stays at trim; probed in
+    # antiphase, as before this rule, the pair was a 0.5 deg roll input at 3 Hz (measured
+    # with scripts/probe_cost.py with every surface probed: 0.097 deg of bank, 1.8 deg/s)
+    result = fly(None, probe={**JAM_PROBE, "surfaces": ["aileron_left", "aileron_right"]})
+    assert result.summary["detector_outputs"] == []
+    ts = result.timeseries.loc[1.0:]
+    left, right = ts["aileron_left_pos_deg"], ts["aileron_right_pos_deg"]
+    t = ts.index.to_numpy()
+    basis = np.column_stack([np.sin(2 * np.pi * 3.0 * t), np.cos(2 * np.pi * 3.0 * t),
+                             np.ones_like(t)])
+
+    def amplitude(x):
+        c = np.linalg.lstsq(basis, x.to_numpy(), rcond=None)[0]
+        return float(np.hypot(c[0], c[1]))
+
+    # the aileron servo passes 3 Hz: 0.5 deg each (sum 1 deg), within 5 %
+    assert amplitude(left + right) == pytest.approx(1.0, rel=0.05)
+    assert amplitude(left - right) < 0.01
+    assert float(ts["phi_deg"].abs().max()) < 0.01
+    assert float(ts["p_dps"].abs().max()) < 0.05

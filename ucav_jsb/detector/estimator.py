@@ -52,6 +52,9 @@ N_OUT = 5
 # Memory of the load that decides whether a surface needs probing: long against the probe's
 # period, so the probe's own zero-mean current does not switch it off.
 PROBE_LOAD_TAU_S = 1.0
+# Axes about which a left/right pair deflected the same way makes opposite moments (the
+# aircraft's convention: positive deflection is trailing edge down on both sides).
+MIRRORED_MOMENT_AXES = ("roll",)
 INITIAL_OUTPUT_ROWS = 256  # graded-output log; doubled whenever a sample could overflow it
 
 # State row indices (per surface column)
@@ -325,13 +328,17 @@ class FailureDetector:
             self._probe_amp = math.radians(pc.amplitude_deg)
             self._probe_n = max(2, round(1.0 / (pc.frequency_hz * self.sample_dt_s)))
             self._probe_sin = np.sin(2.0 * math.pi * np.arange(self._probe_n) / self._probe_n)
-            # Surfaces that act on one axis are probed in alternating phase (in manifest
-            # order), so a left/right pair's moments about that axis cancel: the pair's
-            # probe costs the flight its small cross-axis terms, not a pitch or roll input.
+            # A left/right pair is probed so that its moments about its own axis cancel:
+            # deflected positive (trailing edge down) together, elevators pitch the same
+            # way, so they are probed in antiphase (manifest order alternates the sign);
+            # ailerons roll opposite ways, so they are probed in phase (a symmetric, flap-like
+            # input whose lift and pitch the elevators trim out). The pair's probe costs the
+            # flight its small cross-axis terms, not an input about the axis it controls.
             seen: dict[str, int] = {}
             sign = []
             for axis in model.axes:
-                sign.append(-1.0 if seen.get(axis, 0) % 2 else 1.0)
+                alternate = axis not in MIRRORED_MOMENT_AXES and seen.get(axis, 0) % 2
+                sign.append(-1.0 if alternate else 1.0)
                 seen[axis] = seen.get(axis, 0) + 1
             self._probe_sign = np.array(sign)
             self._probe_lam = math.exp(-self.sample_dt_s / PROBE_LOAD_TAU_S)
