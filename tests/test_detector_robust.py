@@ -330,3 +330,51 @@ def test_a_graded_large_loss_is_not_renamed_floating_as_its_load_falls() -> None
     assert event["outcome"] == "detected", result.summary["detector_outputs"]
     assert event["detected_grade"] == pytest.approx(0.9)
     assert [o["kind"] for o in result.summary["detector_outputs"]] == ["loss"]
+
+
+def _fly_probed(model, tables, actuators, k_of_t, probe, d0_deg=0.1, base_deg=0.0,
+                offset_a=0.02, duration_s=8.0):
+    """Surfaces held at base_deg plus the detector's own probe offset (0.8 deg at 2 Hz,
+    ``when: always``, no servo lag), on a plant whose potentiometer reads d0_deg short of the
+    surface: the true hinge current is k(t) I_h(delta + d0) + offset_a (+ the rotor's
+    inertial current), the model evaluates I_h(delta). The potentiometer's error is a
+    load the hit scales with the rest, the offset one it does not."""
+    probe_cfg = ({"amplitude_deg": 0.8, "frequency_hz": 2.0, "when": "always"} if probe
+                 else None)
+    det = FailureDetector(DetectorConfig(method="robust", probe=probe_cfg), model, DT)
+    fs = flight_state()
+    inertia = np.array([m.j_eq_kgm2 * m.gear_ratio / m.cm_nm_per_a for m in model.motors])
+    n = round(duration_s / DT)
+    noise = np.random.default_rng(11).normal(0.0, 0.002, (n, len(SURFACES)))
+    offset = np.zeros(len(SURFACES))
+    history = [offset.copy(), offset.copy()]
+    for j in range(n):
+        acc = (offset - 2.0 * history[-1] + history[-2]) / DT ** 2
+        history = [history[-1], offset.copy()]
+        d_deg = base_deg + np.degrees(offset)
+        true = np.array([healthy_hinge_current(tables, actuators, d + d0_deg)[s]
+                         for s, d in enumerate(d_deg)])
+        det.update(k_of_t(j * DT) * true + offset_a + inertia * acc + noise[j],
+                   np.radians(d_deg), fs)
+        if det.probe_rad is not None:
+            offset = det.probe_rad.copy()
+    return det.outputs
+
+
+def test_a_probed_surface_is_graded_from_the_post_change_slope(model, tables_actuators) -> None:
+    """Held at 0 deg (a level-flying aileron's 53-58 mA of load, the rudder none) on a plant
+    whose potentiometer is 0.1 deg off: the calibration takes the offset's 4-6 mA of load
+    into its offset, a hit of 0.5 scales it, and the ratio reads 0.57-0.66 (graded 0.6 and
+    0.7 on the four loaded surfaces, measured here without the probe). Probed, the post-change
+    slope of measured on model current is the share left whatever the hit scaled: every
+    surface, the rudder included, graded 0.5 within 0.35 s, once; no output healthy."""
+    tables, actuators = tables_actuators
+    hit = lambda t: 1.0 if t < 5.0 else 0.5  # noqa: E731
+    unprobed = _fly_probed(model, tables, actuators, hit, probe=False)
+    assert max(g for _, s, _, g in unprobed if s < 4) > 0.55
+    assert _fly_probed(model, tables, actuators, lambda t: 1.0, probe=True) == []
+    out = _fly_probed(model, tables, actuators, hit, probe=True)
+    for s in range(len(SURFACES)):
+        (t, g), = grades(out, s)
+        assert g == pytest.approx(0.5)
+        assert 0.0 < t - 5.0 <= 0.35

@@ -64,6 +64,17 @@ a shorter memory):
    the alarm, and a large one as soon as the front end has settled. The stretch mean is
    graded as the paper's (nearest grade_step, moving only beyond half a step plus the
    hysteresis), becomes f_ref, and the CUSUM re-arms.
+5. Post-change slope. From the settling on, the samples after an alarm also fit the line
+   z = k x + c0 (z the measured current less the healthy offset and friction, over the
+   healthy slope): its slope k is the share left whatever part of the healthy line's
+   offset the hit scales with the load (a potentiometer offset puts the model's load where
+   the surface is not: measured on an uncertain-plant aileron, 1.5 N m of the calibrated
+   offset halved with a 0.5 loss), which the ratio reads as e / load more or less loss.
+   The slope resolves when its 3 sigma interval lies within accept_margin or within one
+   grade. A probed surface, whose load the probe swings, waits for it up to SLOPE_WAIT_S
+   after the settling and then takes it if it resolves a whole step (else the ratio's
+   stretch); a grade it holds moves only on a slope that resolves. Elsewhere the slope
+   replaces the stretch mean when the stretch is accepted and the slope resolves.
 
 The estimator's 3 sigma of d is reported per surface (``noise_3sigma``): the fault isolation's
 floating and motor tests use it to decline a surface whose estimate cannot resolve them.
@@ -93,7 +104,12 @@ _CAL_SUMS = (_CN, _CX, _CY, _CXX, _CXY, _CYY, _CS, _CSS, _CSX, _CSY)
 _MON_SUMS = (_EW, _EX, _EY, _EXX, _EXY, _EYY, _ES, _ESS, _ESX, _ESY)
 _PEND_SUMS = tuple(range(81, 91))
 _AGED_SUMS = tuple(range(91, 101))
-N_STATE = 101
+# The post-change line's sums (n, x, z, xx, xz, zz; z the measured current less the healthy
+# offset and friction, over the healthy slope), from the front end's settling after an alarm
+(_QN, _QX, _QZ, _QXX, _QXZ, _QZZ) = range(101, 107)
+# 1 while the flight computer probes the surface (set by FailureDetector, read here)
+_PROBED = 107
+N_STATE = 108
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
@@ -139,6 +155,18 @@ ACCEPT_MAX_S = 1.0
 # ~0.09 s at 5 Hz), and a level stretch inside the transient is a wrong grade (seen on a
 # lightly loaded aileron, accepted at 0.44 for 0.5).
 SETTLE_PERIODS = 0.3
+# Longest wait, after the settling, for the post-change slope of a probed surface (measured
+# on sweep_uncertainty's ailerons probed 0.8 deg at 2 Hz, detected / wrong / p95: 0.2 s
+# 92.2 / 6.2 % / 0.35 s, 0.25 s 95.3 / 3.1 % / 0.40 s, 0.3 s 97.7 / 0.8 % / 0.44 s, 0.4 s
+# 97.7 / 0.8 % / 0.52 s).
+SLOPE_WAIT_S = 0.3
+# The slope's samples begin this many settling times after the onset: a fit over the front
+# end's last percent of a step (its 98 % time is ~0.09 s at 5 Hz) reads the tail as slope.
+SLOPE_SETTLE = 2.0
+# ... and a slope needs this long a fit before its interval means anything (four of the
+# residual's correlation times, CAL_CORR_S: a shorter fit of smooth, filtered residuals
+# reads a tiny interval).
+SLOPE_MIN_S = 0.12
 
 
 def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
@@ -387,6 +415,8 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             if decidable and (gp > h or gn > h):
                 st[_MODE, i] = _CHANGED
                 _drop_pending(st, i)
+                for r in (_QN, _QX, _QZ, _QXX, _QXZ, _QZZ):
+                    st[r, i] = 0.0
             elif (gp < 0.5 * h and gn < 0.5 * h) or not decidable:
                 # noise about the deviation's own mean, learnt only while the test is quiet
                 # (a rising hit, or a steady bias, must not widen the test that should see
@@ -457,6 +487,15 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             continue
         if not decidable:
             continue
+        t_on = sample_index * sdt - st[_QUIET, i]
+        if t_on >= SLOPE_SETTLE * par[P_SETTLE]:
+            z = (y - st[_BOFF, i] - st[_FRIC, i] * sfr) / st[_KCAL, i]
+            st[_QN, i] += 1.0
+            st[_QX, i] += i_hinge
+            st[_QZ, i] += z
+            st[_QXX, i] += i_hinge * i_hinge
+            st[_QXZ, i] += i_hinge * z
+            st[_QZZ, i] += z * z
 
         # Acceptance time sized from the noise: the stretch mean of noise sigma with
         # correlation time accept_tau_s has 3 sigma_mean = 3 sigma sqrt(tau / T), which is
@@ -474,8 +513,56 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             early = sample_index * sdt - st[_ANCT, i] < st[_QUIET, i] + par[P_SETTLE] - 0.5 * sdt
             if early or abs(drift) > max(par[P_ACC_DRIFT], DRIFT_SIGMAS * sigma):
                 _new_stretch(st, i, f, sdt)
-        if st[_ANCT, i] >= t_acc:
-            v = st[_ASUM, i] / st[_ACNT, i]
+        # The post-change line z = k x + (k - 1) e: its slope k is the remaining share
+        # whatever error e the hit scaled (the ratio reads e / load more or less loss). It
+        # resolves a grade when its 3 sigma interval (samples correlated over CAL_CORR_S)
+        # lies within accept_margin or within one grade. A probed surface's load swings by
+        # design: it waits for the slope, up to SLOPE_WAIT_S after the settling, then takes
+        # it if it resolves a step, else the ratio's stretch; elsewhere the slope replaces
+        # the stretch mean when the stretch is accepted and the slope resolves.
+        fq = math.nan
+        sd_k = math.inf
+        resolved = False
+        qn = st[_QN, i]
+        if qn >= 3.0:
+            mx = st[_QX, i] / qn
+            mz = st[_QZ, i] / qn
+            vxx = st[_QXX, i] / qn - mx * mx
+            cxz = st[_QXZ, i] / qn - mx * mz
+            if vxx > 0.0:
+                kq = cxz / vxx
+                res = max(st[_QZZ, i] / qn - mz * mz - kq * cxz, 0.0)
+                sd_k = math.sqrt(res * CAL_CORR_S / (sdt * qn * vxx))
+                fq = 1.0 - kq
+                lo = math.floor((fq - 3.0 * sd_k) / step + 0.5)
+                hi = math.floor((fq + 3.0 * sd_k) / step + 0.5)
+                resolved = qn * sdt >= SLOPE_MIN_S and (3.0 * sd_k <= par[P_ACC_MARGIN]
+                                                        or lo == hi)
+        accept = False
+        v = 0.0
+        if st[_PROBED, i] > 0.0:
+            if resolved and t_on >= par[P_SETTLE] + par[P_ACCEPT_S]:
+                accept = True
+                v = fq
+            elif t_on < par[P_SETTLE] + SLOPE_WAIT_S:
+                continue
+            elif st[_GRADE, i] > 0.0:
+                # a held grade moves only on a slope that resolves: the ratio swings with
+                # the error the hit scaled, and its alarms are not a further change
+                st[_MODE, i] = _MONITOR
+                st[_GP, i] = 0.0
+                st[_GN, i] = 0.0
+                continue
+            elif 3.0 * sd_k <= step:
+                accept = True
+                v = fq
+            elif st[_ANCT, i] >= t_acc:
+                accept = True
+                v = st[_ASUM, i] / st[_ACNT, i]
+        elif st[_ANCT, i] >= t_acc:
+            accept = True
+            v = fq if resolved else st[_ASUM, i] / st[_ACNT, i]
+        if accept:
             g = st[_GRADE, i]
             if abs(v - g) > 0.5 * step + hyst:
                 ng = min(max(math.floor(v / step + 0.5) * step, 0.0), 1.0)
