@@ -541,6 +541,10 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         accept = False
         v = 0.0
         if st[_PROBED, i] > 0.0:
+            # while it waits, a probed surface's running estimate is the slope's once it has
+            # SLOPE_MIN_S of samples (none before): the ratio swings with the error the hit
+            # scaled, and the isolation's floating test read a 0.9 loss's swing as floating
+            out[1, i] = fq if qn * sdt >= SLOPE_MIN_S else np.nan
             if resolved and t_on >= par[P_SETTLE] + par[P_ACCEPT_S]:
                 accept = True
                 v = fq
