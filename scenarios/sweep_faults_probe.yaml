@@ -1,10 +1,13 @@
 # sweep_faults.yaml with a continuous jam probe: the flight computer adds 0.4 deg at 2 Hz to
 # the elevators' and ailerons' commands all flight long (detector.probe when: always; each
-# left/right pair so its moments about its own axis cancel: elevators in antiphase, ailerons in
-# phase), so a surface jammed where its command rests is seen within a
+# left/right pair in antiphase: the elevators' pitching moments cancel, the ailerons' make a
+# small roll input, roll_pairs: antiphase), so a surface jammed where its command rests is
+# seen within a
 # fraction of a period. The rudder is left out: at 2 Hz its inertial current exceeds its
 # hinge current (43 vs 28 mA rms at 0.5 deg), and a weakened winding then reads as a loss to
-# the hinge-current ratio; its jams show anyway, through the yaw the others' probe excites.
+# the hinge-current ratio; its jams show anyway, through the yaw the ailerons' roll input
+# excites (probed in phase, their rolling moments cancel and a rudder jammed in level flight
+# was named after 0.37-0.45 s instead of 0.18 s).
 # Same cases as sweep_faults.yaml:
 # 7 faults (hardover both ways) x 5 x 2 x 2 x 2 = 280 cases. Fault at 3 s, 9 s flights.
 #   ucav-jsb sweep scenarios/sweep_faults_probe.yaml -o out/sweep_faults_probe --workers 1
@@ -22,7 +25,7 @@ base:
   sensors: {seed: 0}
   turbulence: none
   detector:
-    probe: {amplitude_deg: 0.4, frequency_hz: 2.0, when: always,
+    probe: {amplitude_deg: 0.4, frequency_hz: 2.0, when: always, roll_pairs: antiphase,
             surfaces: [elevator_left, elevator_right, aileron_left, aileron_right]}
 grid:
   damage[0]:

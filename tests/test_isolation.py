@@ -360,3 +360,11 @@ def test_the_aileron_pair_is_probed_in_phase_so_its_roll_input_cancels() -> None
     assert amplitude(left - right) < 0.01
     assert float(ts["phi_deg"].abs().max()) < 0.01
     assert float(ts["p_dps"].abs().max()) < 0.05
+    # roll_pairs: antiphase (the jam probe's) is the roll input, on purpose: the pair's
+    # difference carries the probe's 1 deg plus the roll loop's answer to it
+    rolled = fly(None, probe={**JAM_PROBE, "surfaces": ["aileron_left", "aileron_right"],
+                              "roll_pairs": "antiphase"}).timeseries.loc[1.0:]
+    r_left, r_right = rolled["aileron_left_pos_deg"], rolled["aileron_right_pos_deg"]
+    assert amplitude(r_left - r_right) > 0.95
+    assert amplitude(r_left + r_right) < 0.01
+    assert float(rolled["p_dps"].abs().max()) > 0.5

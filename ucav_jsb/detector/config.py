@@ -145,6 +145,15 @@ class ProbeConfig(StrictModel):
         "rudder: they carry almost no hinge load in coordinated flight; with when 'always', "
         "every surface)."
     )
+    roll_pairs: Literal["in_phase", "antiphase"] = Field(
+        "in_phase", description="How a left/right pair on the roll axis is probed: "
+        "'in_phase' (both trailing edges down together: their rolling moments cancel, a "
+        "flap-like input the elevators trim out); 'antiphase', a roll input (measured with "
+        "scripts/probe_cost.py, 0.4 deg at 2 Hz on elevators and ailerons: 0.13 deg of bank, "
+        "1.6 deg/s) whose yaw the rudder's damper and turn coordination answer, so an "
+        "unprobed rudder's command moves too and a jam on it is seen sooner (the jam probe "
+        "of sweep_faults_probe.yaml). Pitch pairs are always probed in antiphase."
+    )
     when: Literal["light_load", "always"] = Field(
         "light_load", description="'light_load': probe a listed surface only while its hinge "
         "current stays below the gate (with the robust method: also while its estimate does "

@@ -332,12 +332,14 @@ class FailureDetector:
             # deflected positive (trailing edge down) together, elevators pitch the same
             # way, so they are probed in antiphase (manifest order alternates the sign);
             # ailerons roll opposite ways, so they are probed in phase (a symmetric, flap-like
-            # input whose lift and pitch the elevators trim out). The pair's probe costs the
-            # flight its small cross-axis terms, not an input about the axis it controls.
+            # input whose lift and pitch the elevators trim out), unless roll_pairs asks for
+            # antiphase (a roll input, for the jam probe). The pair's probe costs the flight
+            # its small cross-axis terms, not an input about the axis it controls.
             seen: dict[str, int] = {}
             sign = []
             for axis in model.axes:
-                alternate = axis not in MIRRORED_MOMENT_AXES and seen.get(axis, 0) % 2
+                mirrored = axis in MIRRORED_MOMENT_AXES and pc.roll_pairs == "in_phase"
+                alternate = not mirrored and seen.get(axis, 0) % 2
                 sign.append(-1.0 if alternate else 1.0)
                 seen[axis] = seen.get(axis, 0) + 1
             self._probe_sign = np.array(sign)
