@@ -7,7 +7,9 @@
 # hinge current (43 vs 28 mA rms at 0.5 deg), and a weakened winding then reads as a loss to
 # the hinge-current ratio; its jams show anyway, through the yaw the ailerons' roll input
 # excites (probed in phase, their rolling moments cancel and a rudder jammed in level flight
-# was named after 0.37-0.45 s instead of 0.18 s).
+# was named after 0.37-0.45 s instead of 0.18 s). With method robust the grades come from the
+# ratio (grade_from_slope: false: under one tone a floating surface's missing inertia reads
+# as slope).
 # Same cases as sweep_faults.yaml:
 # 7 faults (hardover both ways) x 5 x 2 x 2 x 2 = 280 cases. Fault at 3 s, 9 s flights.
 #   ucav-jsb sweep scenarios/sweep_faults_probe.yaml -o out/sweep_faults_probe --workers 1
@@ -26,6 +28,7 @@ base:
   turbulence: none
   detector:
     probe: {amplitude_deg: 0.4, frequency_hz: 2.0, when: always, roll_pairs: antiphase,
+            grade_from_slope: false,
             surfaces: [elevator_left, elevator_right, aileron_left, aileron_right]}
 grid:
   damage[0]:

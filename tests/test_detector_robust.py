@@ -333,14 +333,14 @@ def test_a_graded_large_loss_is_not_renamed_floating_as_its_load_falls() -> None
 
 
 def _fly_probed(model, tables, actuators, k_of_t, probe, d0_deg=0.1, base_deg=0.0,
-                offset_a=0.02, duration_s=8.0):
+                offset_a=0.02, duration_s=8.0, slope=True):
     """Surfaces held at base_deg plus the detector's own probe offset (0.8 deg at 2 Hz,
     ``when: always``, no servo lag), on a plant whose potentiometer reads d0_deg short of the
     surface: the true hinge current is k(t) I_h(delta + d0) + offset_a (+ the rotor's
     inertial current), the model evaluates I_h(delta). The potentiometer's error is a
     load the hit scales with the rest, the offset one it does not."""
-    probe_cfg = ({"amplitude_deg": 0.8, "frequency_hz": 2.0, "when": "always"} if probe
-                 else None)
+    probe_cfg = ({"amplitude_deg": 0.8, "frequency_hz": 2.0, "when": "always",
+                  "grade_from_slope": slope} if probe else None)
     det = FailureDetector(DetectorConfig(method="robust", probe=probe_cfg), model, DT)
     fs = flight_state()
     inertia = np.array([m.j_eq_kgm2 * m.gear_ratio / m.cm_nm_per_a for m in model.motors])
@@ -378,3 +378,7 @@ def test_a_probed_surface_is_graded_from_the_post_change_slope(model, tables_act
         (t, g), = grades(out, s)
         assert g == pytest.approx(0.5)
         assert 0.0 < t - 5.0 <= 0.35
+    # grade_from_slope: false, the jam probe's choice: the same probed flight graded from the
+    # ratio, which swings with the potentiometer's error (first grades 0.6 here)
+    ratio = _fly_probed(model, tables, actuators, hit, probe=True, slope=False)
+    assert max(g for _, s, _, g in ratio if s < 4) > 0.55

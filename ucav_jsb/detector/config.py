@@ -154,6 +154,16 @@ class ProbeConfig(StrictModel):
         "unprobed rudder's command moves too and a jam on it is seen sooner (the jam probe "
         "of sweep_faults_probe.yaml). Pitch pairs are always probed in antiphase."
     )
+    grade_from_slope: bool = Field(
+        True, description="Method robust: a probed surface waits, after an alarm, for the "
+        "post-change slope of measured on model current and is graded from it (the share left "
+        "whatever part of the calibrated offset the hit scales). false: graded from the ratio "
+        "as an unprobed surface; the jam probe's choice, because under a single-tone probe a "
+        "floating surface's missing inertia and a weak winding's extra inertial current are "
+        "collinear with the probe's hinge swing and read as slope (measured on "
+        "sweep_faults_probe with method robust: 8 floating ailerons and 3 weak windings "
+        "graded a loss)."
+    )
     when: Literal["light_load", "always"] = Field(
         "light_load", description="'light_load': probe a listed surface only while its hinge "
         "current stays below the gate (with the robust method: also while its estimate does "

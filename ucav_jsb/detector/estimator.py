@@ -420,7 +420,7 @@ class FailureDetector:
                 self._probe_on[:] = False  # no load known yet
         self.probe_rad[:] = self._probe_on * self._probe_sign * (self._probe_amp
                                                                  * self._probe_sin[j])
-        if self._robust:
+        if self._robust and self.config.probe.grade_from_slope:
             from .robust import _PROBED
 
             # the robust method waits for the slope on a surface whose load the probe swings
