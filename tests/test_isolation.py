@@ -177,6 +177,19 @@ def test_a_rudder_jammed_in_a_bank_sine_is_named_from_its_winding_current() -> N
     assert float(current.iloc[-1]) > 10.0 * float(current.iloc[0])
 
 
+def _amplitude_at(frequency_hz: float):
+    """A signal's amplitude at frequency_hz (least squares on sin, cos and a constant)."""
+
+    def amplitude(x) -> float:
+        t = x.index.to_numpy()
+        basis = np.column_stack([np.sin(2 * np.pi * frequency_hz * t),
+                                 np.cos(2 * np.pi * frequency_hz * t), np.ones_like(t)])
+        c = np.linalg.lstsq(basis, x.to_numpy(), rcond=None)[0]
+        return float(np.hypot(c[0], c[1]))
+
+    return amplitude
+
+
 def test_the_jam_probe_excites_each_pair_in_antiphase_so_its_pitch_input_cancels() -> None:
     # healthy flight, every surface probed: the two elevators swing 0.5 deg in antiphase
     # (their difference at 3 Hz, their sum without it), the detector names nothing, and the
@@ -186,14 +199,7 @@ def test_the_jam_probe_excites_each_pair_in_antiphase_so_its_pitch_input_cancels
     assert result.summary["detector_outputs"] == []
     ts = result.timeseries.loc[1.0:]
     left, right = ts["elevator_left_pos_deg"], ts["elevator_right_pos_deg"]
-    t = ts.index.to_numpy()
-    basis = np.column_stack([np.sin(2 * np.pi * 3.0 * t), np.cos(2 * np.pi * 3.0 * t),
-                             np.ones_like(t)])
-
-    def amplitude(x):
-        c = np.linalg.lstsq(basis, x.to_numpy(), rcond=None)[0]
-        return float(np.hypot(c[0], c[1]))
-
+    amplitude = _amplitude_at(3.0)
     # the elevator servo passes 3 Hz with its ~8.7 Hz bandwidth: 0.5 deg each, within 5 %
     assert amplitude(left - right) == pytest.approx(1.0, rel=0.05)
     assert amplitude(left + right) < 0.02
@@ -347,14 +353,7 @@ def test_the_aileron_pair_is_probed_in_phase_so_its_roll_input_cancels() -> None
     assert result.summary["detector_outputs"] == []
     ts = result.timeseries.loc[1.0:]
     left, right = ts["aileron_left_pos_deg"], ts["aileron_right_pos_deg"]
-    t = ts.index.to_numpy()
-    basis = np.column_stack([np.sin(2 * np.pi * 3.0 * t), np.cos(2 * np.pi * 3.0 * t),
-                             np.ones_like(t)])
-
-    def amplitude(x):
-        c = np.linalg.lstsq(basis, x.to_numpy(), rcond=None)[0]
-        return float(np.hypot(c[0], c[1]))
-
+    amplitude = _amplitude_at(3.0)
     # the aileron servo passes 3 Hz: 0.5 deg each (sum 1 deg), within 5 %
     assert amplitude(left + right) == pytest.approx(1.0, rel=0.05)
     assert amplitude(left - right) < 0.01

@@ -64,17 +64,20 @@ a shorter memory):
    the alarm, and a large one as soon as the front end has settled. The stretch mean is
    graded as the paper's (nearest grade_step, moving only beyond half a step plus the
    hysteresis), becomes f_ref, and the CUSUM re-arms.
-5. Post-change slope. From the settling on, the samples after an alarm also fit the line
-   z = k x + c0 (z the measured current less the healthy offset and friction, over the
-   healthy slope): its slope k is the share left whatever part of the healthy line's
+5. Post-change slope. From SLOPE_SETTLE settling times after the onset, the samples after
+   an alarm also fit the line z = k x + c0 (z the measured current less the healthy offset
+   and friction, over the healthy slope; at least SLOPE_MIN_S of them before the fit counts):
+   its slope k is the share left whatever part of the healthy line's
    offset the hit scales with the load (a potentiometer offset puts the model's load where
    the surface is not: measured on an uncertain-plant aileron, 1.5 N m of the calibrated
    offset halved with a 0.5 loss), which the ratio reads as e / load more or less loss.
    The slope resolves when its 3 sigma interval lies within accept_margin or within one
    grade. A probed surface, whose load the probe swings, waits for it up to SLOPE_WAIT_S
    after the settling and then takes it if it resolves a whole step (else the ratio's
-   stretch); a grade it holds moves only on a slope that resolves. Elsewhere the slope
-   replaces the stretch mean when the stretch is accepted and the slope resolves.
+   stretch); a grade it holds moves only on a slope that resolves; while it waits its
+   failure_est is the slope's (NaN until the fit counts). Elsewhere the slope replaces the
+   stretch mean when the stretch is accepted and the slope resolves. (probe.grade_from_slope
+   false: a probed surface is treated as an unprobed one.)
 
 The estimator's 3 sigma of d is reported per surface (``noise_3sigma``): the fault isolation's
 floating and motor tests use it to decline a surface whose estimate cannot resolve them.
