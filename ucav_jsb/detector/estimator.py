@@ -346,6 +346,15 @@ class FailureDetector:
             self._probe_lam = math.exp(-self.sample_dt_s / PROBE_LOAD_TAU_S)
             self._probe_load = np.zeros(n_surfaces)
             self._probe_on = np.zeros(n_surfaces, dtype=bool)
+            # the robust kernel's rows the probe reads (a 10 % step resolved) and writes (the
+            # surface probed, so it waits for its slope), None where they do not apply
+            self._resolved_row = self._probed_row = None
+            if self._robust:
+                from .robust import _PROBED, _RESOLVED
+
+                self._resolved_row = _RESOLVED
+                if pc.grade_from_slope:
+                    self._probed_row = _PROBED
         # q-bar source and this sample's pressures, handed to the kernels in one array
         self._air = np.array([float(QBAR_SOURCES.index(config.qbar_source)), np.nan, np.nan])
         self._pitot = config.qbar_source == "pitot"
@@ -411,20 +420,15 @@ class FailureDetector:
             self._probe_on[:] = self._probe_mask
         elif j == 0:
             need = np.abs(self._probe_load) < self.config.min_current_a
-            if self._robust:
-                from .robust import _RESOLVED
-
-                need |= self._st[_RESOLVED] == 0.0
+            if self._resolved_row is not None:
+                need |= self._st[self._resolved_row] == 0.0
             self._probe_on[:] = self._probe_mask & need
             if self._k == 0:
                 self._probe_on[:] = False  # no load known yet
         self.probe_rad[:] = self._probe_on * self._probe_sign * (self._probe_amp
                                                                  * self._probe_sin[j])
-        if self._robust and self.config.probe.grade_from_slope:
-            from .robust import _PROBED
-
-            # the robust method waits for the slope on a surface whose load the probe swings
-            self._st[_PROBED] = self._probe_on
+        if self._probed_row is not None:
+            self._st[self._probed_row] = self._probe_on
 
     @property
     def probing(self) -> np.ndarray | None:
