@@ -382,3 +382,23 @@ def test_a_probed_surface_is_graded_from_the_post_change_slope(model, tables_act
     # ratio, which swings with the potentiometer's error (first grades 0.6 here)
     ratio = _fly_probed(model, tables, actuators, hit, probe=True, slope=False)
     assert max(g for _, s, _, g in ratio if s < 4) > 0.55
+
+
+@pytest.mark.parametrize("loss", [0.1, 0.5])
+def test_a_hit_before_the_first_decision_is_a_step_not_noise(model, ih, loss) -> None:
+    """A hit 0.3 s after the calibration's end, before decisions begin (NOISE_TAU_S later),
+    lands while the change test's noise is being learnt: it must not be learnt as noise.
+    Measured before the noise's warm-up truncation (NOISE_WARM_S): the spread took the step
+    (3 sigma above resolve_step, so the allowance doubled) and the 0.1 loss was never graded;
+    the same in flight, sweep_damage's rudder at 1000 m, left a 0.9 loss to be named
+    floating."""
+    from ucav_jsb.detector.robust import NOISE_TAU_S
+
+    t_hit = ROBUST.robust.calibration_s + 0.3
+    assert t_hit < ROBUST.robust.calibration_s + NOISE_TAU_S
+    _, out = fly_synthetic(model, ih, lambda t: 1.0 if t < t_hit else 1.0 - loss, 4.0)
+    for s in range(len(SURFACES)):
+        (t, g), = grades(out, s)
+        assert g == pytest.approx(loss)
+        # graded once decisions begin, at most the acceptance later
+        assert t - t_hit <= NOISE_TAU_S

@@ -112,7 +112,10 @@ _AGED_SUMS = tuple(range(91, 101))
 (_QN, _QX, _QZ, _QXX, _QXZ, _QZZ) = range(101, 107)
 # 1 while the flight computer probes the surface (set by FailureDetector, read here)
 _PROBED = 107
-N_STATE = 108
+# Weight of the deviation-noise average: its samples' exponential weights summed (its bias
+# correction while it is young)
+_VW = 108
+N_STATE = 109
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
@@ -147,6 +150,13 @@ QUARANTINE_S = 0.5
 # Memory of the deviation-noise estimate: long against a hit's settling, short against a
 # flight's changes of condition.
 NOISE_TAU_S = 0.5
+# The noise estimate truncates its samples at 3 sigma once it has this long of samples
+# (five of the residual's correlation times, CAL_CORR_S); before, it takes them all. Until
+# NOISE_TAU_S no decision is taken, and a hit in that time must be a step, not noise: taken
+# whole, the spread learnt a 0.1 rudder loss 0.29 s after the calibration's end (3 sigma
+# 0.06 -> 0.17, above resolve_step, so the allowance doubled and the loss was never graded;
+# a 0.9 one in the same place was named floating).
+NOISE_WARM_S = 0.15
 # A stretch is level when its least-squares drift stays within the larger of accept_drift and
 # this many sigma of the estimate's noise (the drift of a noisy, level stretch is of that size).
 DRIFT_SIGMAS = 2.0
@@ -435,10 +445,13 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 # (Capping instead of skipping lets sigma grow by a fixed fraction per
                 # sample for as long as a step lasts: measured, 0.03 -> 0.23 within 0.2 s
                 # of a rudder hit, which then took 2.1 s to grade.)
-                if st[_VCNT, i] * sdt < NOISE_TAU_S or e2 <= 9.0 * st[_VAR, i]:
+                if (st[_VCNT, i] * sdt < NOISE_WARM_S
+                        or e2 * st[_VW, i] <= 9.0 * st[_VAR, i]):
                     st[_DMEAN, i] = lv * st[_DMEAN, i] + (1.0 - lv) * d
                     st[_VAR, i] = lv * st[_VAR, i] + (1.0 - lv) * e2
-                    st[_VCNT, i] += 1.0
+                    st[_VW, i] = lv * st[_VW, i] + (1.0 - lv)
+                # decisions wait for NOISE_TAU_S of samples, learnt or declined
+                st[_VCNT, i] += 1.0
                 if decidable and st[_GRADE, i] == 0.0:
                     # the calibration goes on learning, with memory calibration_tau_s, but
                     # its prediction at the calibration's mean load and motion may move at
