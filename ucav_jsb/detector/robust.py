@@ -30,7 +30,9 @@ a shorter memory):
    c s) I_h) / sum(I_h^2), k_cal = a. A surface damaged before its calibration ends is
    calibrated on the damaged line: what the priors let the fit absorb reads healthy (a
    damage up to the bound at most), the rest is graded. Observable = 0 until the calibration
-   is done: "not yet known" is not "healthy".
+   is done: "not yet known" is not "healthy". A probed surface's samples enter the fit
+   smoothed over CAL_CORR_S (the white noise of the inertial current's estimate averages
+   out; see robust_step).
    While the change test is quiet and the surface has no grade the fit goes on (memory
    calibration_tau_s, model errors that vary slowly with flight condition), each sample
    QUARANTINE_S to twice that after it was taken, if no alarm came since (the onset of a hit
@@ -115,13 +117,16 @@ _PROBED = 107
 # Weight of the deviation-noise average: its samples' exponential weights summed (its bias
 # correction while it is young)
 _VW = 108
-N_STATE = 109
+# The line's samples smoothed over CAL_CORR_S (model hinge current, measured current less
+# the inertial, friction regressor)
+(_LX, _LY, _LS) = range(109, 112)
+N_STATE = 112
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
  P_VFRAC, P_HOLD, P_LAM_VAR, P_SCALE_SD, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
- P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM, P_FRICTION_SD_NM) = range(17, 38)
+ P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM, P_FRICTION_SD_NM, P_LAM_LINE) = range(17, 39)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 
@@ -193,7 +198,7 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S),
         r.scale_prior_sd, r.resolve_step, r.accept_tau_s, r.accept_margin,
         r.accept_drift, SETTLE_PERIODS / cfg.filter_hz, r.offset_prior_nm,
-        r.friction_prior_nm]])
+        r.friction_prior_nm, math.exp(-sample_dt_s / CAL_CORR_S)]])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -287,6 +292,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
     order4 = par[16] == 4.0
     lam = par[P_LAM]
     w_n = sdt / CAL_CORR_S
+    lam_l = par[P_LAM_LINE]
     qbar = onboard_qbar(fs, air)
     alpha_deg = fs[2] * 57.29577951308232
     beta_deg = fs[3] * 57.29577951308232
@@ -301,6 +307,36 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         sx = lam * st[_SX, i] + i_hinge
         sfr = math.tanh(st[_FD2, i] / FRICTION_RATE)
         ssx = lam * st[_SSX, i] + sfr * i_hinge
+        # While probed, the line is fitted to samples smoothed over CAL_CORR_S, the time it
+        # takes as one independent sample. The inertial current's estimate (the
+        # differentiated potentiometer through the front end, whose second derivative passes
+        # the potentiometer's white noise at w^2) is white: 10.7 mA rms on a rudder whose
+        # hinge current the line explains to 0.25 mA without it (3.5 mA on an aileron, 6 on
+        # an elevator). Per sample it sets the fit's residual, and so the line's and the
+        # slope's uncertainty: a probed rudder's slope sd 2.6-3.2 % 1.4 s after its
+        # calibration, smoothed ~0.6 %. Only while probed: the probe moves the load at 2 Hz,
+        # above the model's slow errors; a surface that is not probed moves with the
+        # flight, as slowly as they do, and smoothed, its residual is those errors, correlated
+        # far longer than CAL_CORR_S (measured: 10 wrong grades of sweep_damage's ailerons,
+        # all one grade high, and 3 motor namings on healthy ailerons). Per sample, the
+        # inertial noise keeps that fit's weight as CAL_CORR_S was chosen on. (The post-change
+        # slope keeps its raw samples too: smoothed, it resolved sooner and graded 2 of
+        # sweep_uncertainty's probed ailerons wrong.)
+        if sample_index == 0:
+            st[_LX, i] = i_hinge
+            st[_LY, i] = y
+            st[_LS, i] = sfr
+        else:
+            st[_LX, i] = lam_l * st[_LX, i] + (1.0 - lam_l) * i_hinge
+            st[_LY, i] = lam_l * st[_LY, i] + (1.0 - lam_l) * y
+            st[_LS, i] = lam_l * st[_LS, i] + (1.0 - lam_l) * sfr
+        lx = st[_LX, i]
+        ly = st[_LY, i]
+        ls = st[_LS, i]
+        if st[_PROBED, i] > 0.0:
+            cx, cy, cs = lx, ly, ls
+        else:
+            cx, cy, cs = i_hinge, y, sfr
         st[_SSX, i] = ssx
         st[_SXY, i] = sxy
         st[_SXX, i] = sxx
@@ -328,7 +364,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             out[3, i] = 0.0
             out[4, i] = np.nan
             if observable:
-                _accumulate(st, i, _CAL_SUMS, 1.0, i_hinge, y, sfr)
+                _accumulate(st, i, _CAL_SUMS, 1.0, cx, cy, cs)
                 st[_CT, i] += sdt
                 if st[_CT, i] >= par[P_CAL_S]:
                     bound = par[P_BOUND]
@@ -461,7 +497,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     lc = par[P_LAM_CAL]
                     if st[_PT, i] == 0.0:
                         st[_PD, i] = 1.0
-                    _accumulate(st, i, _PEND_SUMS, lc, i_hinge, y, sfr)
+                    _accumulate(st, i, _PEND_SUMS, lc, cx, cy, cs)
                     st[_PD, i] *= lc
                     st[_PT, i] += sdt
                     if st[_PT, i] < QUARANTINE_S:
