@@ -242,19 +242,22 @@ def test_probing_makes_a_rudder_hit_in_level_flight_gradeable() -> None:
 
 def test_a_probed_rudder_resolves_a_tenth_soon_after_its_calibration() -> None:
     """sweep_damage_probe's level case at 1000 m: the rudder, probed 1 deg at 2 Hz, ends its
-    calibration at 1.6 s and is hit by 10 % at 3 s. Its line must know its slope well enough
-    by then for the change test's allowance to stay below the step. Taken per sample, the
-    fit's residual was the inertial current's estimate (the differentiated potentiometer),
-    white and ~10 mA rms: slope sd 2.6-3.2 %, an allowance of 0.09-0.10, the hit never
-    graded (sensor seeds 0-7: 0 of 8). Fitted on samples smoothed over CAL_CORR_S while
-    probed: 5 of 8 graded 0.1 within 0.7 s (seed 1 here; 0, 5 and 6 still missed)."""
-    run = _level_rudder_hit({"amplitude_deg": 1.0, "frequency_hz": 2.0}, failure_rate=0.1,
-                            at_s=3.0, altitude_m=1000.0, airspeed_mps=150.0, seed=1)
-    (event,) = run.summary["events"]
-    assert event["outcome"] == "detected", event
-    assert event["detected_grade"] == pytest.approx(0.1)
-    assert event["detection_time_s"] < 1.0
-    assert run.summary["false_alarms"] == []
+    calibration at 1.6 s and is hit by 10 % at 3 s, over eight sensor-noise seeds. Before:
+    never graded (0 of 8). Taken per sample, the fit's residual was the inertial current's
+    estimate (the differentiated potentiometer), white and ~10 mA rms: slope sd 2.6-3.2 %,
+    an allowance of 0.09-0.10. Fitted on samples smoothed over CAL_CORR_S while probed: 5 of
+    8. The other three summed to 0.97 of the CUSUM's threshold and decayed: the probe's load
+    crosses zero twice a period, where 3 sigma of the ratio exceeds resolve_step and the
+    allowance used to double. Without that doubling on a probed surface: 8 of 8."""
+    for seed in range(8):
+        run = _level_rudder_hit({"amplitude_deg": 1.0, "frequency_hz": 2.0},
+                                failure_rate=0.1, at_s=3.0, altitude_m=1000.0,
+                                airspeed_mps=150.0, seed=seed)
+        (event,) = run.summary["events"]
+        assert event["outcome"] == "detected", (seed, event)
+        assert event["detected_grade"] == pytest.approx(0.1)
+        assert event["detection_time_s"] < 1.0
+        assert run.summary["false_alarms"] == []
 
 
 def test_noise_follows_the_load(model, tables_actuators) -> None:

@@ -421,7 +421,12 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                              + st[_P12, i] * sfr))
         nu = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_line, 0.0)) / xr)
         decidable = st[_VCNT, i] * sdt >= NOISE_TAU_S
-        if decidable and 3.0 * sigma > par[P_RESOLVE]:
+        # (not on a probed surface: the probe swings its load through zero twice a period,
+        # where 3 sigma of the ratio always exceeds resolve_step, and a doubled allowance
+        # there made the CUSUM forget between the peaks: a probed rudder's 0.1 loss summed to
+        # 0.97 of the threshold and decayed, 3 of 8 noise seeds; its noise is in nu already,
+        # sample by sample)
+        if decidable and 3.0 * sigma > par[P_RESOLVE] and st[_PROBED, i] == 0.0:
             nu = 2.0 * nu
         # read by the probe logic of FailureDetector: this surface resolves a 10 % step now
         st[_RESOLVED, i] = 1.0 if decidable and 3.0 * sigma <= par[P_RESOLVE] else 0.0
