@@ -424,3 +424,49 @@ def test_a_hit_before_the_first_decision_is_a_step_not_noise(model, ih, loss) ->
         assert g == pytest.approx(loss)
         # graded once decisions begin, at most the acceptance later
         assert t - t_hit <= NOISE_TAU_S
+
+
+def _retrim(model, tables, actuators, k_hit, span_deg, friction_nm=0.0, base_deg=1.5,
+            n_s=6.0):
+    """Held at base_deg (1.5 deg: 0.18-0.33 A of hinge current, growing with deflection, as
+    a level-flying elevator carries ~0.2 A), then from 3 s a loss k_hit and a move of
+    span_deg over 0.4 s (smoothstep), as a surface re-trims after a hit. The plant's Coulomb
+    friction (motor side) draws friction_nm / C_m in the direction of motion. Returns the
+    graded outputs."""
+    det = FailureDetector(ROBUST, model, DT)
+    fs = flight_state()
+    inertia = np.array([m.j_eq_kgm2 * m.gear_ratio / m.cm_nm_per_a for m in model.motors])
+    fric_a = np.array([friction_nm / m.cm_nm_per_a for m in model.motors])
+    noise = np.random.default_rng(2).normal(0.0, 0.002, (round(n_s / DT), len(SURFACES)))
+    for j in range(noise.shape[0]):
+        t = j * DT
+        x = min(max((t - T_HIT_S) / 0.4, 0.0), 1.0)
+        d_deg = base_deg + span_deg * (3.0 * x * x - 2.0 * x ** 3)
+        rate = span_deg * 6.0 * x * (1.0 - x) / 0.4
+        acc = math.radians(span_deg) * (6.0 - 12.0 * x) / 0.16 if 0.0 < x < 1.0 else 0.0
+        k = k_hit if t >= T_HIT_S else 1.0
+        ih = healthy_hinge_current(tables, actuators, d_deg)
+        det.update(k * ih + inertia * acc + fric_a * np.sign(rate) + noise[j],
+                   np.full(len(SURFACES), math.radians(d_deg)), fs)
+    return det.outputs
+
+
+def test_friction_reads_as_loss_only_when_the_surface_moves_with_its_load(
+        model, tables_actuators) -> None:
+    """Coulomb friction opposes motion, so the current it adds (c >= 0, which a surface
+    calibrated held still knows only from its prior, sd 0.03 N m) has the sign of the
+    motion: it reads as more loss only while the surface moves with its aerodynamic load
+    (towards unloading), as less while it moves against it — as a surface does re-trimming
+    after a loss. The change test allows for the line's friction uncertainty on that side
+    only. A 0.1 loss with a 0.4 deg re-trim against the load: graded 0.1 on every surface
+    within 0.30 s (0.27 s; with the allowance on both sides, before: 0.39-0.60 s). A healthy
+    surface on a plant with 0.03 N m of friction moving 0.4 deg with its load (the side where
+    friction reads as loss) or against it: no output."""
+    tables, actuators = tables_actuators
+    out = _retrim(model, tables, actuators, 0.9, 0.4)
+    for s in range(len(SURFACES)):
+        (t, g), = grades(out, s)
+        assert g == pytest.approx(0.1)
+        assert 0.0 < t - T_HIT_S <= 0.30
+    for span_deg in (-0.4, 0.4):
+        assert _retrim(model, tables, actuators, 1.0, span_deg, friction_nm=0.03) == []

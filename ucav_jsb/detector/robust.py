@@ -46,7 +46,9 @@ a shorter memory):
    first). A two-sided CUSUM g = max(0, g + (|d| - nu) dt) with nu the larger of cusum_drift
    and 3 sqrt(sigma^2 + the line's variance at this load and motion, from the fit's
    covariance) / load alarms at cusum_threshold_s: a surface calibrated held still knows its
-   line only at that load, and sweeping away from it is not a hit. sigma is learnt in
+   line only at that load, and sweeping away from it is not a hit. The line's friction part
+   enters each side only where friction can push d that way (it opposes the motion: more
+   loss while the surface moves with its load, less while against it). sigma is learnt in
    current, as the spread of d about its own mean times the fast RMS of I_h, only while the
    CUSUM is quiet, and read back at each sample's load: the residual model error is
    additive, so the ratio's noise grows as 1 / load, and a sigma learnt at high load would
@@ -416,10 +418,23 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         # line only at that load, and sweeping away from it is not a hit (the test waits,
         # the line learns on). Only the allowance: a hit is far beyond it, and the
         # acceptance is sized by the estimate's noise.
-        var_line = (st[_P00, i] * i_hinge * i_hinge + st[_P11, i] + st[_P22, i] * sfr * sfr
-                    + 2.0 * (st[_P01, i] * i_hinge + st[_P02, i] * i_hinge * sfr
-                             + st[_P12, i] * sfr))
+        var_load = st[_P00, i] * i_hinge * i_hinge + st[_P11, i] + 2.0 * st[_P01, i] * i_hinge
+        var_line = var_load + (st[_P22, i] * sfr * sfr
+                               + 2.0 * (st[_P02, i] * i_hinge * sfr + st[_P12, i] * sfr))
         nu = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_line, 0.0)) / xr)
+        # Coulomb friction opposes the motion: its current, c s with c >= 0 (a surface
+        # calibrated held still knows c only from its prior), reads as more loss only while
+        # the surface moves with its load (s x < 0) and as less while it moves against it,
+        # as a surface re-trims after a loss (traced: an elevator's 0.1 loss, -1 deg/s for
+        # 0.2 s, the friction's part of the allowance 0.03 -> 0.06, graded after 0.355 s).
+        # Each side of the CUSUM allows for it only where it can push that way.
+        nu_p = nu
+        nu_n = nu
+        nu_l = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_load, 0.0)) / xr)
+        if sfr * i_hinge > 0.0:
+            nu_p = nu_l
+        elif sfr * i_hinge < 0.0:
+            nu_n = nu_l
         decidable = st[_VCNT, i] * sdt >= NOISE_TAU_S
         # (not on a probed surface: the probe swings its load through zero twice a period,
         # where 3 sigma of the ratio always exceeds resolve_step, and a doubled allowance
@@ -428,10 +443,12 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         # sample by sample)
         if decidable and 3.0 * sigma > par[P_RESOLVE] and st[_PROBED, i] == 0.0:
             nu = 2.0 * nu
+            nu_p = 2.0 * nu_p
+            nu_n = 2.0 * nu_n
         # read by the probe logic of FailureDetector: this surface resolves a 10 % step now
         st[_RESOLVED, i] = 1.0 if decidable and 3.0 * sigma <= par[P_RESOLVE] else 0.0
-        gp = max(0.0, st[_GP, i] + (d - nu) * sdt)
-        gn = max(0.0, st[_GN, i] + (-d - nu) * sdt)
+        gp = max(0.0, st[_GP, i] + (d - nu_p) * sdt)
+        gn = max(0.0, st[_GN, i] + (-d - nu_n) * sdt)
         if gp == 0.0 and gn == 0.0:
             st[_QUIET, i] = sample_index * sdt
         st[_GP, i] = gp
