@@ -41,8 +41,8 @@ def scenario(duration_s: float = 1.0, rig: dict | None = None, **over) -> dict:
     return d
 
 
-def fly(d: dict):
-    return simulate(scenario_from_dict(d, base_dir=ROOT))
+def fly(d: dict, **kw):
+    return simulate(scenario_from_dict(d, base_dir=ROOT), **kw)
 
 
 Policy = Callable[[wire.Request, bytes | None], list]
@@ -59,6 +59,7 @@ class Bench:
         self.emulator = emulator_for(AIRCRAFT, surface)
         self.policy = policy
         self.stop = threading.Event()
+        self.closed = threading.Event()  # set once a "close" action has closed the port
         self.thread = threading.Thread(target=self._run, daemon=True)
 
     def rig(self, **over) -> dict:
@@ -79,6 +80,7 @@ class Bench:
             for action in self.policy(req, reply) if req is not None else []:
                 if action == "close":
                     self.sock.close()
+                    self.closed.set()
                     return
                 if isinstance(action, float):
                     self.stop.wait(action)
@@ -250,9 +252,16 @@ def test_only_truncated_replies_end_the_run(tmp_path) -> None:
 
 def test_a_bench_that_goes_away_mid_run_ends_it_at_once(tmp_path) -> None:
     # It answers step 500, then its port closes: the next request comes back as ICMP port
-    # unreachable, so the run ends without waiting out the timeout.
+    # unreachable, so the run ends without waiting out the timeout. The flight waits for the
+    # close before its next request: sent first, that request queued on the still-open port
+    # and went with it, no ICMP, and the run waited out its 5 s (seen with both cores busy).
     with Bench(lambda req, reply: [reply, "close"] if steps_of(req) == 500 else [reply]) as b:
-        res = fly(scenario(1.0, b.rig(timeout_s=5.0)))
+        def after_its_last_reply(ctl) -> bool:
+            if ctl.k == 500:
+                assert b.closed.wait(WAIT_S)
+            return False
+
+        res = fly(scenario(1.0, b.rig(timeout_s=5.0)), step_hook=after_its_last_reply)
     assert_failed_with_record(res, tmp_path, "the bench went away (its port closed) at "
                               "t = 0.500 s", 0.500)
 
