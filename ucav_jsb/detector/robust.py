@@ -442,7 +442,6 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         # 0.97 of the threshold and decayed, 3 of 8 noise seeds; its noise is in nu already,
         # sample by sample)
         if decidable and 3.0 * sigma > par[P_RESOLVE] and st[_PROBED, i] == 0.0:
-            nu = 2.0 * nu
             nu_p = 2.0 * nu_p
             nu_n = 2.0 * nu_n
         # read by the probe logic of FailureDetector: this surface resolves a 10 % step now
