@@ -53,7 +53,10 @@ a shorter memory):
    CUSUM is quiet, and read back at each sample's load: the residual model error is
    additive, so the ratio's noise grows as 1 / load, and a sigma learnt at high load would
    under-read it as the load falls. (The mean is d's, in the ratio: a bias times a load that
-   swings is not noise.) While a surface has no grade its reference f_ref stays 0 (its
+   swings is not noise.) Once NOISE_WARM_S of samples are in, one beyond 3 sigma (bias
+   corrected) is not learnt; nothing is decided before NOISE_TAU_S; a surface whose 3 sigma
+   exceeds resolve_step decides only a change of twice the allowance (not a probed one,
+   whose load crosses zero by design). While a surface has no grade its reference f_ref stays 0 (its
    calibration is what follows a healthy drift).
 4. Acceptance. An acceptance stretch runs from the first decidable sample on (not only after
    an alarm): the samples that stayed within +-band of the stretch's own mean (band: the
@@ -332,11 +335,8 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             st[_LX, i] = lam_l * st[_LX, i] + (1.0 - lam_l) * i_hinge
             st[_LY, i] = lam_l * st[_LY, i] + (1.0 - lam_l) * y
             st[_LS, i] = lam_l * st[_LS, i] + (1.0 - lam_l) * sfr
-        lx = st[_LX, i]
-        ly = st[_LY, i]
-        ls = st[_LS, i]
         if st[_PROBED, i] > 0.0:
-            cx, cy, cs = lx, ly, ls
+            cx, cy, cs = st[_LX, i], st[_LY, i], st[_LS, i]
         else:
             cx, cy, cs = i_hinge, y, sfr
         st[_SSX, i] = ssx
@@ -421,26 +421,23 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         var_load = st[_P00, i] * i_hinge * i_hinge + st[_P11, i] + 2.0 * st[_P01, i] * i_hinge
         var_line = var_load + (st[_P22, i] * sfr * sfr
                                + 2.0 * (st[_P02, i] * i_hinge * sfr + st[_P12, i] * sfr))
-        nu = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_line, 0.0)) / xr)
+        nu_full = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_line, 0.0)) / xr)
+        nu_load = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_load, 0.0)) / xr)
         # Coulomb friction opposes the motion: its current, c s with c >= 0 (a surface
         # calibrated held still knows c only from its prior), reads as more loss only while
         # the surface moves with its load (s x < 0) and as less while it moves against it,
         # as a surface re-trims after a loss (traced: an elevator's 0.1 loss, -1 deg/s for
         # 0.2 s, the friction's part of the allowance 0.03 -> 0.06, graded after 0.355 s).
         # Each side of the CUSUM allows for it only where it can push that way.
-        nu_p = nu
-        nu_n = nu
-        nu_l = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_load, 0.0)) / xr)
-        if sfr * i_hinge > 0.0:
-            nu_p = nu_l
-        elif sfr * i_hinge < 0.0:
-            nu_n = nu_l
+        sx_sign = sfr * i_hinge
+        nu_p = nu_load if sx_sign > 0.0 else nu_full
+        nu_n = nu_load if sx_sign < 0.0 else nu_full
         decidable = st[_VCNT, i] * sdt >= NOISE_TAU_S
         # (not on a probed surface: the probe swings its load through zero twice a period,
         # where 3 sigma of the ratio always exceeds resolve_step, and a doubled allowance
         # there made the CUSUM forget between the peaks: a probed rudder's 0.1 loss summed to
-        # 0.97 of the threshold and decayed, 3 of 8 noise seeds; its noise is in nu already,
-        # sample by sample)
+        # 0.97 of the threshold and decayed, 3 of 8 noise seeds; its noise is in the
+        # allowance already, sample by sample)
         if decidable and 3.0 * sigma > par[P_RESOLVE] and st[_PROBED, i] == 0.0:
             nu_p = 2.0 * nu_p
             nu_n = 2.0 * nu_n
