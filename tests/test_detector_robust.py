@@ -470,3 +470,39 @@ def test_friction_reads_as_loss_only_when_the_surface_moves_with_its_load(
         assert 0.0 < t - T_HIT_S <= 0.30
     for span_deg in (-0.4, 0.4):
         assert _retrim(model, tables, actuators, 1.0, span_deg, friction_nm=0.03) == []
+
+
+# sweep_damage_robust's level-flight aileron cases that ordinary least squares graded wrong
+# once the front end's pre-filter was in: (case, surface, failure rate, altitude m, airspeed
+# m/s, the case's sensor seed)
+_HELD_STILL_AILERON_CASES = [
+    (82, "aileron_left", 0.3, 6000.0, 200.0, 309650428),
+    (94, "aileron_left", 0.6, 6000.0, 200.0, 2643861986),
+    (130, "aileron_right", 0.6, 6000.0, 200.0, 2642011345),
+    (142, "aileron_right", 0.9, 6000.0, 200.0, 3935144854),
+]
+
+
+@pytest.mark.parametrize("case, surface, failure_rate, altitude_m, airspeed_mps, seed",
+                         _HELD_STILL_AILERON_CASES)
+def test_a_held_still_surface_does_not_calibrate_on_its_potentiometers_noise(
+        case, surface, failure_rate, altitude_m, airspeed_mps, seed) -> None:
+    """In level flight an aileron is held still at ~30 mA of hinge current: the variation of
+    its calibration's regressors (the model hinge current from the potentiometer, the
+    friction sign from its rate) is mostly the potentiometer's noise, which the measured
+    current shares (the servo loop answers it; the inertial estimate is made of it). Fitted
+    by ordinary least squares on the pre-filtered front end these cases were graded 0.4, 0.5,
+    0.7 and 0.8 (the line's slope / offset split off: 0.92 / +2.6 mA for 1.00 / 0 on case
+    82, an ideal plant). Instrumented by the regressors 50 ms earlier, where that noise has
+    decorrelated, each is graded right, with no other output."""
+    run = ucav_jsb.simulate({
+        "name": f"held-still-{case}", "aircraft": "ucav", "duration_s": 9.0,
+        "initial": {"altitude_m": altitude_m, "airspeed_mps": airspeed_mps,
+                    "heading_deg": 0.0},
+        "commands": {}, "turbulence": "none", "sensors": {"seed": seed},
+        "damage": [{"at_s": 3.0, "surface": surface, "failure_rate": failure_rate}],
+        "output": {"rate_hz": 10}, "detector": {"method": "robust"}})
+    (event,) = run.summary["events"]
+    assert event["outcome"] == "detected", event
+    assert event["detected_grade"] == pytest.approx(failure_rate)
+    assert run.summary["false_alarms"] == []

@@ -104,11 +104,12 @@ def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
 
 @njit(cache=True, nogil=True, inline="always")
 def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, delta, flow, ch,
-               meta, par, order4):
+               meta, par, order4, pre_row=-1, pre_a=0.0):
     """Steps 1-3 for surface i, shared by every method: the onboard model's healthy hinge
     current and the inertial current, through identical low-passes on the measured current
     (st[_FI1]), the model hinge moment and the deflection (st[_FD1], rate st[_FD2]).
-    Returns (i_hinge, i_inertia)."""
+    pre_row >= 0: the three signals first pass an identical first-order low-pass (gain
+    pre_a per sample, state rows pre_row .. pre_row + 2). Returns (i_hinge, i_inertia)."""
     ad00, ad01, ad10, ad11, bd0, bd1 = par[0], par[1], par[2], par[3], par[4], par[5]
     sdt = par[15]
     if sample_index == 0:
@@ -131,6 +132,16 @@ def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, del
     # identical filters on the three signals (exact ZOH of w^2/(s^2 + 2 zeta w s + w^2),
     # once or twice in cascade)
     u_i, u_h, u_d = cur_i, h_model, pos_i
+    if pre_row >= 0:
+        if sample_index == 0:
+            st[pre_row, i] = u_i
+            st[pre_row + 1, i] = u_h
+            st[pre_row + 2, i] = u_d
+        else:
+            st[pre_row, i] += pre_a * (u_i - st[pre_row, i])
+            st[pre_row + 1, i] += pre_a * (u_h - st[pre_row + 1, i])
+            st[pre_row + 2, i] += pre_a * (u_d - st[pre_row + 2, i])
+        u_i, u_h, u_d = st[pre_row, i], st[pre_row + 1, i], st[pre_row + 2, i]
     if order4:
         u_i = _section(st, _PI1, i, u_i, ad00, ad01, ad10, ad11, bd0, bd1)[0]
         u_h = _section(st, _PH1, i, u_h, ad00, ad01, ad10, ad11, bd0, bd1)[0]

@@ -4,7 +4,8 @@ The paper's estimate f = 1 - I_meas/I_model reads every onboard-model error as d
 table 10 % off grades a healthy surface 0.1. A model error is constant in time; a hit is a
 step. So, per surface, on the same front end as the paper (model current, identical filters,
 exponentially weighted least squares of the measured on the healthy hinge current, here with
-a shorter memory):
+a shorter memory, and the three signals first through an identical PREFILTER_HZ low-pass,
+which takes the white noise out of the inertial current's estimate):
 
 1. Gating. No diagnosis while the measured deflection is within stop_margin_deg of the design
    travel stop, or while the loop's estimated voltage R_a I + C_e N delta' (design constants,
@@ -22,7 +23,10 @@ a shorter memory):
    and the motor test named it a weak winding). The fit is Bayesian (_calibrate): priors a ~
    N(1, scale_prior_sd^2), b ~ N(0, (offset_prior_nm / (N C_m))^2), c ~ N(0,
    (friction_prior_nm / C_m)^2), the data weighted by their own residual, one independent
-   sample per CAL_CORR_S. A surface held still fixes only the line's value at its load: the
+   sample per CAL_CORR_S, and fitted by two-stage least squares with x and s instrumented
+   by their own values IV_LAG_S earlier (the potentiometer's noise is in the regressors and,
+   through the servo loop and the inertial estimate, in y: on a surface held still ordinary
+   least squares fits it). A surface held still fixes only the line's value at its load: the
    slope stays near the model's and the offset takes the difference (on an aileron in level
    flight a 3 N m offset is more than its 30 mA of aerodynamic load: a ratio-only
    calibration then hit its bound and read every gust as damage); a surface that sweeps
@@ -125,13 +129,26 @@ _VW = 108
 # The line's samples smoothed over CAL_CORR_S (model hinge current, measured current less
 # the inertial, friction regressor)
 (_LX, _LY, _LS) = range(109, 112)
-N_STATE = 112
+# The pre-filter's states (current, model hinge moment, deflection)
+_PF = 112
+# Each set of sums also holds the instruments' (z1, z3: x and s IV_LAG_S earlier): z1, z3,
+# z1 z1, z3 z3, z1 z3, z1 x, z1 s, z3 x, z3 s, z1 y, z3 y
+_CAL_SUMS = _CAL_SUMS + tuple(range(115, 126))
+_MON_SUMS = _MON_SUMS + tuple(range(126, 137))
+_PEND_SUMS = _PEND_SUMS + tuple(range(137, 148))
+_AGED_SUMS = _AGED_SUMS + tuple(range(148, 159))
+N_SUMS = 21
+# The instruments' rings (x, s), IV_RING rows each
+_RX0 = 159
+_RS0 = _RX0 + 256
+N_STATE = _RS0 + 256
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
  P_VFRAC, P_HOLD, P_LAM_VAR, P_SCALE_SD, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
- P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM, P_FRICTION_SD_NM, P_LAM_LINE) = range(17, 39)
+ P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM, P_FRICTION_SD_NM, P_LAM_LINE, P_PRE_A,
+ P_IV_LAG) = range(17, 41)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 
@@ -141,6 +158,32 @@ M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 # behave alike; 0.1 s delayed the ideal plant's grades (p95 0.39 s against 0.34 s), 0.3 s
 # trusted the priors too long (52 false alarms on the third of sweep_healthy against 0).
 CAL_CORR_S = 0.03
+# The front end's three signals (measured current, model hinge moment, deflection) first pass
+# an identical first-order low-pass at PREFILTER_HZ (the paper's method has none). The
+# inertial current's estimate, the potentiometer twice differentiated through the 5 Hz
+# section, is white: that second derivative passes the potentiometer's noise flat above the
+# section's corner. Measured on recorded flights: 10.7 mA rms on a rudder whose hinge current
+# the line explains to 0.25 mA without it, 6 mA on an elevator, 3.5 mA on an aileron; through
+# 25 Hz, 2.6 and 0.9 mA (rudder, aileron). It adds ~6 ms of lag to all three alike.
+PREFILTER_HZ = 25.0
+# The calibration is two-stage least squares: its regressors (the model hinge current, x,
+# and the friction sign, s) are instrumented by their own values IV_LAG_S earlier. Both carry
+# the potentiometer's noise, and so does the measured current (the servo loop answers it; the
+# inertial estimate is made of it); on a surface held still most of their variation is that
+# noise, and ordinary least squares fits it: an ideal-plant elevator learnt -2.1 mA of
+# friction it does not have, and with the pre-filter's lower noise (the data weighed more)
+# held-still ailerons calibrated slope / offset 0.92 / +2.6 mA for 1.00 / 0 (5 grades one step
+# off). The noise is correlated over the front end's settling (~45 ms at 5 Hz) and is gone
+# from an instrument that much older; the flight's slower variation stays in it. Replays of
+# recorded inputs (sweep_damage, sweep_uncertainty_robust, half of sweep_healthy_robust),
+# with the pre-filter: 0.02 s, 3 aileron grades one step off; 0.05 s, none; 0.15 s, a sweeping
+# aileron's slope 3 % low on the uncertain plant (0.887 for 0.918, 4 motor false alarms in
+# 5.2 h). A probed surface is instrumented by its own (smoothed) sample: ordinary least
+# squares, as the probe's own excitation is what it fits.
+IV_LAG_S = 0.05
+# Ring of the instrument's lagged samples: IV_LAG_S at most this many samples (above 5 kHz
+# the lag shortens).
+IV_RING = 256
 # Floor of the calibration residual's standard deviation [A]: a near-perfect fit must not
 # take the data as exact. It did not bind on the recorded flights (0.3 mA and 1 mA gave the
 # same outcomes: the fitted residuals are larger).
@@ -203,7 +246,10 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         round(r.gate_holdoff_s / sample_dt_s), math.exp(-sample_dt_s / NOISE_TAU_S),
         r.scale_prior_sd, r.resolve_step, r.accept_tau_s, r.accept_margin,
         r.accept_drift, SETTLE_PERIODS / cfg.filter_hz, r.offset_prior_nm,
-        r.friction_prior_nm, math.exp(-sample_dt_s / CAL_CORR_S)]])
+        r.friction_prior_nm, math.exp(-sample_dt_s / CAL_CORR_S),
+        1.0 - math.exp(-2.0 * math.pi * PREFILTER_HZ * sample_dt_s),
+        min(max(round(IV_LAG_S / sample_dt_s), 1), IV_RING)]])
+
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -216,18 +262,19 @@ def _new_stretch(st, i, f, sdt):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _accumulate(st, i, sums, lam, x, y, s):
-    """Add one sample (x, y, friction regressor s) to the sums in rows ``sums``, the old
-    ones weighed by lam."""
-    vals = (1.0, x, y, x * x, x * y, y * y, s, s * s, s * x, s * y)
-    for r in range(10):
+def _accumulate(st, i, sums, lam, x, y, s, z1, z3):
+    """Add one sample (x, y, friction regressor s; instruments z1, z3) to the sums in rows
+    ``sums``, the old ones weighed by lam."""
+    vals = (1.0, x, y, x * x, x * y, y * y, s, s * s, s * x, s * y,
+            z1, z3, z1 * z1, z3 * z3, z1 * z3, z1 * x, z1 * s, z3 * x, z3 * s, z1 * y, z3 * y)
+    for r in range(N_SUMS):
         st[sums[r], i] = lam * st[sums[r], i] + vals[r]
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _drop_pending(st, i):
     """The quarantined samples are not healthy (an alarm) or not informative (a gate)."""
-    for r in range(10):
+    for r in range(N_SUMS):
         st[_PEND_SUMS[r], i] = 0.0
     st[_PT, i] = 0.0
     st[_AFULL, i] = 0.0
@@ -241,6 +288,9 @@ def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
     error), b ~ N(0, sd_b^2) (its additive error) and c ~ N(0, sd_c^2) (the shaft's Coulomb
     friction, which the model lacks), the data weighted as w_n independent samples per
     sample of noise the fit's own residual (a0, b0, c0: the last solution, which sizes it).
+    The data enter as two-stage least squares: the regressors (x, 1, s) projected on the
+    instruments (z1, 1, z3) of sums[10:21], so that the regressors' own noise, which the
+    instruments do not share, is not fitted (X^T Z (Z^T Z)^+ Z^T X in place of X^T X).
     With little excitation the slope stays near the model's and the offset takes the
     difference; with much the data decide. Stores the solution's covariance (rows _P00 ..
     _P22): what the line does not know yet, at loads and motions the fit has not seen."""
@@ -259,15 +309,46 @@ def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
     w = w_n / max(res, CAL_NOISE_FLOOR_A * CAL_NOISE_FLOOR_A)
     pa = 1.0 / (sd_a * sd_a)
     # normal equations M p = r of the weighted data and the priors
-    m00 = w * sxx + pa
+    # the instruments' and regressors' moments about their means (the intercept is its own
+    # instrument): x_hat = mean(x) + the part of x - mean(x) that z1, z3 explain
+    mx, ms, my = sx / n, ss / n, sy / n
+    m1, m3 = st[sums[10], i] / n, st[sums[11], i] / n
+    q11 = st[sums[12], i] - n * m1 * m1
+    q33 = st[sums[13], i] - n * m3 * m3
+    q13 = st[sums[14], i] - n * m1 * m3
+    x1 = st[sums[15], i] - n * m1 * mx  # (x, z1)
+    s1 = st[sums[16], i] - n * m1 * ms  # (s, z1)
+    x3 = st[sums[17], i] - n * m3 * mx
+    s3 = st[sums[18], i] - n * m3 * ms
+    y1 = st[sums[19], i] - n * m1 * my
+    y3 = st[sums[20], i] - n * m3 * my
+    # (Z^T Z)^-1 of the centred instruments; a ridge well above the centring's round-off
+    # (1e-16 of the raw moment) keeps an instrument that does not vary (a surface held still
+    # on an ideal plant: exactly constant) from dividing round-off by round-off: it then
+    # explains nothing, and the priors decide that direction
+    q11 = max(q11, 0.0) + 1e-10 * st[sums[12], i] + 1e-30
+    q33 = max(q33, 0.0) + 1e-10 * st[sums[13], i] + 1e-30
+    lim13 = (1.0 - 1e-9) * math.sqrt(q11 * q33)  # Cauchy-Schwarz, which round-off can break
+    q13 = min(max(q13, -lim13), lim13)
+    dq = q11 * q33 - q13 * q13
+    g11, g33, g13 = q33 / dq, q11 / dq, -q13 / dq
+    # H = Cxz G Czx (x, s) and h = Cxz G Czy
+    ax1, ax3 = x1 * g11 + x3 * g13, x1 * g13 + x3 * g33
+    as1, as3 = s1 * g11 + s3 * g13, s1 * g13 + s3 * g33
+    hxx = ax1 * x1 + ax3 * x3
+    hxs = ax1 * s1 + ax3 * s3
+    hss = as1 * s1 + as3 * s3
+    hxy = ax1 * y1 + ax3 * y3
+    hsy = as1 * y1 + as3 * y3
+    m00 = w * (hxx + n * mx * mx) + pa
     m01 = w * sx
-    m02 = w * ssx
+    m02 = w * (hxs + n * mx * ms)
     m11 = w * n + 1.0 / (sd_b * sd_b)
     m12 = w * ss
-    m22 = w * sss + 1.0 / (sd_c * sd_c)
-    r0 = w * sxy + pa
+    m22 = w * (hss + n * ms * ms) + 1.0 / (sd_c * sd_c)
+    r0 = w * (hxy + mx * sy) + pa
     r1 = w * sy
-    r2 = w * ssy
+    r2 = w * (hsy + ms * sy)
     c00 = m11 * m22 - m12 * m12
     c01 = m02 * m12 - m01 * m22
     c02 = m01 * m12 - m02 * m11
@@ -303,7 +384,8 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
     beta_deg = fs[3] * 57.29577951308232
     for i in range(cur.shape[0]):
         i_hinge, i_inertia = _front_end(st, i, sample_index, cur[i], pos[i], qbar, alpha_deg,
-                                        beta_deg, delta, flow, ch, meta, par, order4)
+                                        beta_deg, delta, flow, ch, meta, par, order4,
+                                        _PF, par[P_PRE_A])
         out[0, i] = i_hinge + i_inertia
         y = st[_FI1, i] - i_inertia
         sxy = lam * st[_SXY, i] + y * i_hinge
@@ -339,6 +421,19 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             cx, cy, cs = st[_LX, i], st[_LY, i], st[_LS, i]
         else:
             cx, cy, cs = i_hinge, y, sfr
+        # the instruments: this sample's regressors IV_LAG_S ago (a probed surface's own)
+        lag = int(par[P_IV_LAG])
+        slot = sample_index % lag
+        if sample_index == 0:
+            for r in range(lag):
+                st[_RX0 + r, i] = cx
+                st[_RS0 + r, i] = cs
+        if st[_PROBED, i] > 0.0:
+            z1, z3 = cx, cs
+        else:
+            z1, z3 = st[_RX0 + slot, i], st[_RS0 + slot, i]
+        st[_RX0 + slot, i] = cx
+        st[_RS0 + slot, i] = cs
         st[_SSX, i] = ssx
         st[_SXY, i] = sxy
         st[_SXX, i] = sxx
@@ -366,7 +461,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             out[3, i] = 0.0
             out[4, i] = np.nan
             if observable:
-                _accumulate(st, i, _CAL_SUMS, 1.0, cx, cy, cs)
+                _accumulate(st, i, _CAL_SUMS, 1.0, cx, cy, cs, z1, z3)
                 st[_CT, i] += sdt
                 if st[_CT, i] >= par[P_CAL_S]:
                     bound = par[P_BOUND]
@@ -384,7 +479,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     st[_FRIC, i] = c
                     st[_FRIC0, i] = c
                     st[_SDA0, i] = math.sqrt(st[_P00, i])
-                    for r in range(10):  # the monitor's fit goes on from the calibration's
+                    for r in range(N_SUMS):  # the monitor's fit goes on from the calibration's
                         st[_MON_SUMS[r], i] = st[_CAL_SUMS[r], i]
                     st[_MODE, i] = _MONITOR
             continue
@@ -515,13 +610,13 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     lc = par[P_LAM_CAL]
                     if st[_PT, i] == 0.0:
                         st[_PD, i] = 1.0
-                    _accumulate(st, i, _PEND_SUMS, lc, cx, cy, cs)
+                    _accumulate(st, i, _PEND_SUMS, lc, cx, cy, cs, z1, z3)
                     st[_PD, i] *= lc
                     st[_PT, i] += sdt
                     if st[_PT, i] < QUARANTINE_S:
                         continue
                     aged = st[_AFULL, i] > 0.0
-                    for r in range(10):
+                    for r in range(N_SUMS):
                         if aged:
                             st[_MON_SUMS[r], i] = (st[_AD, i] * st[_MON_SUMS[r], i]
                                                    + st[_AGED_SUMS[r], i])
