@@ -138,10 +138,12 @@ _MON_SUMS = _MON_SUMS + tuple(range(126, 137))
 _PEND_SUMS = _PEND_SUMS + tuple(range(137, 148))
 _AGED_SUMS = _AGED_SUMS + tuple(range(148, 159))
 N_SUMS = 21
-# The instruments' rings (x, s), IV_RING rows each
+# The instruments' rings (x, s): IV_LAG_S at most IV_RING samples (above 5 kHz the lag
+# shortens)
+IV_RING = 256
 _RX0 = 159
-_RS0 = _RX0 + 256
-N_STATE = _RS0 + 256
+_RS0 = _RX0 + IV_RING
+N_STATE = _RS0 + IV_RING
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
@@ -171,19 +173,17 @@ PREFILTER_HZ = 25.0
 # the potentiometer's noise, and so does the measured current (the servo loop answers it; the
 # inertial estimate is made of it); on a surface held still most of their variation is that
 # noise, and ordinary least squares fits it: an ideal-plant elevator learnt -2.1 mA of
-# friction it does not have, and with the pre-filter's lower noise (the data weighed more)
-# held-still ailerons calibrated slope / offset 0.92 / +2.6 mA for 1.00 / 0 (5 grades one step
-# off). The noise is correlated over the front end's settling (~45 ms at 5 Hz) and is gone
-# from an instrument that much older; the flight's slower variation stays in it. Replays of
+# friction it does not have (instrumented: +0.6 mA), and with the pre-filter's lower noise
+# (the data weighed more) held-still ailerons calibrated slope / offset 0.92 / +2.6 mA for
+# 1.00 / 0 (5 grades one step off). The noise is correlated over the front end's settling
+# (~45 ms at 5 Hz) and is gone from an instrument that much older; the flight's slower
+# variation stays in it. Replays of
 # recorded inputs (sweep_damage, sweep_uncertainty_robust, half of sweep_healthy_robust),
 # with the pre-filter: 0.02 s, 3 aileron grades one step off; 0.05 s, none; 0.15 s, a sweeping
 # aileron's slope 3 % low on the uncertain plant (0.887 for 0.918, 4 motor false alarms in
 # 5.2 h). A probed surface is instrumented by its own (smoothed) sample: ordinary least
 # squares, as the probe's own excitation is what it fits.
 IV_LAG_S = 0.05
-# Ring of the instrument's lagged samples: IV_LAG_S at most this many samples (above 5 kHz
-# the lag shortens).
-IV_RING = 256
 # Floor of the calibration residual's standard deviation [A]: a near-perfect fit must not
 # take the data as exact. It did not bind on the recorded flights (0.3 mA and 1 mA gave the
 # same outcomes: the fitted residuals are larger).
@@ -290,7 +290,7 @@ def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
     sample of noise the fit's own residual (a0, b0, c0: the last solution, which sizes it).
     The data enter as two-stage least squares: the regressors (x, 1, s) projected on the
     instruments (z1, 1, z3) of sums[10:21], so that the regressors' own noise, which the
-    instruments do not share, is not fitted (X^T Z (Z^T Z)^+ Z^T X in place of X^T X).
+    instruments do not share, is not fitted (X^T Z (Z^T Z)^-1 Z^T X in place of X^T X).
     With little excitation the slope stays near the model's and the offset takes the
     difference; with much the data decide. Stores the solution's covariance (rows _P00 ..
     _P22): what the line does not know yet, at loads and motions the fit has not seen."""
