@@ -382,6 +382,8 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
     qbar = onboard_qbar(fs, air)
     alpha_deg = fs[2] * 57.29577951308232
     beta_deg = fs[3] * 57.29577951308232
+    lag = int(par[P_IV_LAG])
+    slot = sample_index % lag  # the instruments' ring slot, IV_LAG_S old
     for i in range(cur.shape[0]):
         i_hinge, i_inertia = _front_end(st, i, sample_index, cur[i], pos[i], qbar, alpha_deg,
                                         beta_deg, delta, flow, ch, meta, par, order4,
@@ -422,8 +424,6 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         else:
             cx, cy, cs = i_hinge, y, sfr
         # the instruments: this sample's regressors IV_LAG_S ago (a probed surface's own)
-        lag = int(par[P_IV_LAG])
-        slot = sample_index % lag
         if sample_index == 0:
             for r in range(lag):
                 st[_RX0 + r, i] = cx
