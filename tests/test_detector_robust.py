@@ -94,6 +94,18 @@ def test_damage_before_calibration_ends(model, ih) -> None:
     assert [g for _, _, _, g in big] == [pytest.approx(expected)] * len(SURFACES)
 
 
+@pytest.mark.parametrize("loss", [0.3, 0.8])
+def test_a_hit_in_the_calibrations_second_half_is_graded(model, ih, loss) -> None:
+    """A hit 0.7 s into the 1 s calibration: the second half departs from the first half's
+    line by a step, so the line is the first half's, and the change test starts on a
+    changed surface (its deviation a mean from the first sample, not a spread): every
+    surface graded the loss. Fitted on the whole window the hit was split between slope and
+    offset and read smaller."""
+    _, out = fly_synthetic(model, ih, lambda t: 1.0 if t < 0.7 else 1.0 - loss, 4.0)
+    assert sorted(i for _, i, _, _ in out) == list(range(len(SURFACES)))
+    assert [g for _, _, _, g in out] == [pytest.approx(loss)] * len(SURFACES)
+
+
 def test_slow_degradation_is_not_swallowed(model, ih) -> None:
     """k falls 1 -> 0.6 over 20 s: calibration follows at most calibration_drift of it, so the
     surface is graded as it degrades, ending within one step of the truth."""
@@ -501,6 +513,28 @@ def test_a_held_still_surface_does_not_calibrate_on_its_potentiometers_noise(
                     "heading_deg": 0.0},
         "commands": {}, "turbulence": "none", "sensors": {"seed": seed},
         "damage": [{"at_s": 3.0, "surface": surface, "failure_rate": failure_rate}],
+        "output": {"rate_hz": 10}, "detector": {"method": "robust"}})
+    (event,) = run.summary["events"]
+    assert event["outcome"] == "detected", event
+    assert event["detected_grade"] == pytest.approx(failure_rate)
+    assert run.summary["false_alarms"] == []
+
+
+@pytest.mark.parametrize("failure_rate, seed", [(0.8, 4051236247), (0.9, 3826081786)])
+def test_a_rudder_hit_before_its_calibration_ends_is_graded(failure_rate, seed) -> None:
+    """sweep_damage_robust's cases 175 and 179: the rudder, unloaded until the bank sine
+    loads it (observable from 2.24 s), is hit at 3 s, 0.24 s before its calibration ends.
+    Fitted on the whole window the hit went into slope, offset and friction (a = 0.805,
+    b = -4.1 mA, c = -4.4 mA on case 175), the ratio swung with the motion's sign, that swing
+    was learnt as noise and the floating test named both floating. Now graded right."""
+    run = ucav_jsb.simulate({
+        "name": f"rudder-in-calibration-{failure_rate}", "aircraft": "ucav",
+        "duration_s": 9.0,
+        "initial": {"altitude_m": 6000.0, "airspeed_mps": 200.0, "heading_deg": 0.0},
+        "commands": {"roll_deg": {"kind": "sine", "amplitude": 15.0, "period_s": 6.0,
+                                  "start_s": 0.5}},
+        "turbulence": "none", "sensors": {"seed": seed},
+        "damage": [{"at_s": 3.0, "surface": "rudder", "failure_rate": failure_rate}],
         "output": {"rate_hz": 10}, "detector": {"method": "robust"}})
     (event,) = run.summary["events"]
     assert event["outcome"] == "detected", event

@@ -31,10 +31,15 @@ which takes the white noise out of the inertial current's estimate):
    flight a 3 N m offset is more than its 30 mA of aerodynamic load: a ratio-only
    calibration then hit its bound and read every gust as damage); a surface that sweeps
    fixes both. a is clamped to 1 +- calibration_bound. The fast estimate is k = sum((y - b -
-   c s) I_h) / sum(I_h^2), k_cal = a. A surface damaged before its calibration ends is
-   calibrated on the damaged line: what the priors let the fit absorb reads healthy (a
-   damage up to the bound at most), the rest is graded. Observable = 0 until the calibration
-   is done: "not yet known" is not "healthy". A probed surface's samples enter the fit
+   c s) I_h) / sum(I_h^2), k_cal = a. A surface hit in the calibration's second half: the
+   second half's mean departs from the first half's line by more than 3 sigma of what that
+   line does not know there (its covariance, the mean's noise) and by more than
+   resolve_step of its load; the line is then the first half's, and the change test starts
+   on a changed surface (the deviation's mean taken from its first sample: a step already
+   there is a mean, not a spread). A surface damaged from the calibration's start (or in its
+   first half) is calibrated on the damaged line: what the priors let the fit absorb reads
+   healthy (a damage up to the bound at most), the rest is graded. Observable = 0 until the
+   calibration is done: "not yet known" is not "healthy". A probed surface's samples enter the fit
    smoothed over CAL_CORR_S (the white noise of the inertial current's estimate averages
    out; see robust_step).
    While the change test is quiet and the surface has no grade the fit goes on (memory
@@ -143,7 +148,11 @@ N_SUMS = 21
 IV_RING = 256
 _RX0 = 159
 _RS0 = _RX0 + IV_RING
-N_STATE = _RS0 + IV_RING
+# The calibration's sums of its first half
+_H1_SUMS = tuple(range(_RS0 + IV_RING, _RS0 + IV_RING + 21))
+# 1 when the calibration found a step in its second half (then fitted on its first)
+_SPLIT = _RS0 + IV_RING + 21
+N_STATE = _SPLIT + 1
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
 # Indices of the robust settings appended to the paper's parameter vector
@@ -462,15 +471,54 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
             out[4, i] = np.nan
             if observable:
                 _accumulate(st, i, _CAL_SUMS, 1.0, cx, cy, cs, z1, z3)
+                if st[_CT, i] < 0.5 * par[P_CAL_S]:
+                    _accumulate(st, i, _H1_SUMS, 1.0, cx, cy, cs, z1, z3)
                 st[_CT, i] += sdt
                 if st[_CT, i] >= par[P_CAL_S]:
                     bound = par[P_BOUND]
-                    n = st[_CN, i]
-                    a, b, c = 1.0, 0.0, 0.0
-                    for _ in range(2):  # the second pass weighs the data by the first's fit
-                        a, b, c = _calibrate(st, i, _CAL_SUMS, a, b, c, w_n, par[P_SCALE_SD],
-                                             par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i]),
-                                             par[P_FRICTION_SD_NM] / meta[4, i])
+                    sd_b = par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i])
+                    sd_c = par[P_FRICTION_SD_NM] / meta[4, i]
+                    # the first half's line, and whether the second half departs from it by a
+                    # step (a hit before the calibration's end) beyond what the line does not
+                    # know at the second half's load and motion and the noise of its mean
+                    a1, b1, c1 = 1.0, 0.0, 0.0
+                    for _ in range(2):
+                        a1, b1, c1 = _calibrate(st, i, _H1_SUMS, a1, b1, c1, w_n,
+                                                par[P_SCALE_SD], sd_b, sd_c)
+                    h = _H1_SUMS
+                    n1 = st[h[0], i]
+                    res1 = (st[h[5], i] - 2.0 * (a1 * st[h[4], i] + b1 * st[h[2], i]
+                                                 + c1 * st[h[9], i])
+                            + a1 * a1 * st[h[3], i] + b1 * b1 * n1 + c1 * c1 * st[h[7], i]
+                            + 2.0 * (a1 * b1 * st[h[1], i] + a1 * c1 * st[h[8], i]
+                                     + b1 * c1 * st[h[6], i])) / n1
+                    n2 = st[_CN, i] - n1
+                    x2 = st[_CX, i] - st[h[1], i]
+                    y2 = st[_CY, i] - st[h[2], i]
+                    s2 = st[_CS, i] - st[h[6], i]
+                    xx2 = st[_CXX, i] - st[h[3], i]
+                    split = False
+                    if n2 > 0.0 and n1 > 0.0:
+                        mx2, ms2 = x2 / n2, s2 / n2
+                        r2 = (y2 - a1 * x2 - b1 * n2 - c1 * s2) / n2
+                        v2 = (st[_P00, i] * mx2 * mx2 + st[_P11, i] + st[_P22, i] * ms2 * ms2
+                              + 2.0 * (st[_P01, i] * mx2 + st[_P02, i] * mx2 * ms2
+                                       + st[_P12, i] * ms2)
+                              + max(res1, 0.0) * CAL_CORR_S / (n2 * sdt))
+                        split = (abs(r2) > 3.0 * math.sqrt(max(v2, 0.0))
+                                 and abs(r2) > par[P_RESOLVE] * math.sqrt(max(xx2, 0.0) / n2))
+                    if split:
+                        # the first half is the calibration (its line and covariance, the
+                        # last fitted, and its sums, from which the monitor goes on)
+                        st[_SPLIT, i] = 1.0
+                        for r in range(N_SUMS):
+                            st[_CAL_SUMS[r], i] = st[_H1_SUMS[r], i]
+                        a, b, c = a1, b1, c1
+                    else:
+                        a, b, c = 1.0, 0.0, 0.0
+                        for _ in range(2):  # the second pass weighs the data by the first's fit
+                            a, b, c = _calibrate(st, i, _CAL_SUMS, a, b, c, w_n,
+                                                 par[P_SCALE_SD], sd_b, sd_c)
                     a = min(max(a, 1.0 - bound), 1.0 + bound)
                     st[_KCAL, i] = a
                     st[_KCAL0, i] = a
@@ -594,6 +642,12 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 # (Capping instead of skipping lets sigma grow by a fixed fraction per
                 # sample for as long as a step lasts: measured, 0.03 -> 0.23 within 0.2 s
                 # of a rudder hit, which then took 2.1 s to grade.)
+                if st[_VW, i] == 0.0 and st[_SPLIT, i] > 0.0:
+                    # a surface that changed before its calibration ended: the deviation
+                    # is there from the first sample, a mean, not a spread
+                    st[_DMEAN, i] = d
+                    da = 0.0
+                    e2 = 0.0
                 if (st[_VCNT, i] * sdt < NOISE_WARM_S
                         or e2 * st[_VW, i] <= 9.0 * st[_VAR, i]):
                     st[_DMEAN, i] = lv * st[_DMEAN, i] + (1.0 - lv) * d
