@@ -635,6 +635,10 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 lv = par[P_LAM_VAR]
                 # the mean is d's own (a bias is not noise, however the load swings), the
                 # spread about it in current
+                if st[_VW, i] == 0.0 and st[_SPLIT, i] > 0.0:
+                    # a surface that changed before its calibration ended: the deviation
+                    # is there from the first sample, a mean, not a spread
+                    st[_DMEAN, i] = d
                 da = (d - st[_DMEAN, i]) * xr
                 e2 = da * da
                 # Truncated at 3 sigma once known: the rising edge of a hit, which the CUSUM
@@ -642,12 +646,6 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 # (Capping instead of skipping lets sigma grow by a fixed fraction per
                 # sample for as long as a step lasts: measured, 0.03 -> 0.23 within 0.2 s
                 # of a rudder hit, which then took 2.1 s to grade.)
-                if st[_VW, i] == 0.0 and st[_SPLIT, i] > 0.0:
-                    # a surface that changed before its calibration ended: the deviation
-                    # is there from the first sample, a mean, not a spread
-                    st[_DMEAN, i] = d
-                    da = 0.0
-                    e2 = 0.0
                 if (st[_VCNT, i] * sdt < NOISE_WARM_S
                         or e2 * st[_VW, i] <= 9.0 * st[_VAR, i]):
                     st[_DMEAN, i] = lv * st[_DMEAN, i] + (1.0 - lv) * d
