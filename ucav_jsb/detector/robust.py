@@ -149,9 +149,9 @@ IV_RING = 256
 _RX0 = 159
 _RS0 = _RX0 + IV_RING
 # The calibration's sums of its first half
-_H1_SUMS = tuple(range(_RS0 + IV_RING, _RS0 + IV_RING + 21))
+_H1_SUMS = tuple(range(_RS0 + IV_RING, _RS0 + IV_RING + N_SUMS))
 # 1 when the calibration found a step in its second half (then fitted on its first)
-_SPLIT = _RS0 + IV_RING + 21
+_SPLIT = _RS0 + IV_RING + N_SUMS
 N_STATE = _SPLIT + 1
 _CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
 
@@ -290,6 +290,17 @@ def _drop_pending(st, i):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _residual(st, i, sums, a, b, c):
+    """Mean square of y - (a x + b + c s) over the samples of the sums in rows ``sums``."""
+    n = st[sums[0], i]
+    return (st[sums[5], i] - 2.0 * (a * st[sums[4], i] + b * st[sums[2], i]
+                                    + c * st[sums[9], i])
+            + a * a * st[sums[3], i] + b * b * n + c * c * st[sums[7], i]
+            + 2.0 * (a * b * st[sums[1], i] + a * c * st[sums[8], i]
+                     + b * c * st[sums[6], i])) / n
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
     """The healthy line y = a x + b + c s from the sums in rows ``sums`` (n, x, y, xx, xy,
     yy, s, ss, sx, sy of n samples; x the model hinge current, y the measured, A; s the
@@ -306,15 +317,8 @@ def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
     n = st[sums[0], i]
     sx = st[sums[1], i]
     sy = st[sums[2], i]
-    sxx = st[sums[3], i]
-    sxy = st[sums[4], i]
-    syy = st[sums[5], i]
     ss = st[sums[6], i]
-    sss = st[sums[7], i]
-    ssx = st[sums[8], i]
-    ssy = st[sums[9], i]
-    res = (syy - 2.0 * (a0 * sxy + b0 * sy + c0 * ssy) + a0 * a0 * sxx + b0 * b0 * n
-           + c0 * c0 * sss + 2.0 * (a0 * b0 * sx + a0 * c0 * ssx + b0 * c0 * ss)) / n
+    res = _residual(st, i, sums, a0, b0, c0)
     w = w_n / max(res, CAL_NOISE_FLOOR_A * CAL_NOISE_FLOOR_A)
     pa = 1.0 / (sd_a * sd_a)
     # normal equations M p = r of the weighted data and the priors
@@ -487,11 +491,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                                                 par[P_SCALE_SD], sd_b, sd_c)
                     h = _H1_SUMS
                     n1 = st[h[0], i]
-                    res1 = (st[h[5], i] - 2.0 * (a1 * st[h[4], i] + b1 * st[h[2], i]
-                                                 + c1 * st[h[9], i])
-                            + a1 * a1 * st[h[3], i] + b1 * b1 * n1 + c1 * c1 * st[h[7], i]
-                            + 2.0 * (a1 * b1 * st[h[1], i] + a1 * c1 * st[h[8], i]
-                                     + b1 * c1 * st[h[6], i])) / n1
+                    res1 = _residual(st, i, h, a1, b1, c1) if n1 > 0.0 else 0.0
                     n2 = st[_CN, i] - n1
                     x2 = st[_CX, i] - st[h[1], i]
                     y2 = st[_CY, i] - st[h[2], i]
