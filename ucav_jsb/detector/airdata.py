@@ -30,7 +30,7 @@ _RAYLEIGH_ITERATIONS = 30
 _RAYLEIGH_C = math.sqrt(6.0 * 7.0**2.5 / 7.2**3.5)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def pitot_mach(static_pa: float, total_pa: float) -> float:
     """Mach number from a pitot-static probe's static and total pressure (Pa)."""
     r = total_pa / static_pa
@@ -45,14 +45,14 @@ def pitot_mach(static_pa: float, total_pa: float) -> float:
     return m
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def pitot_qbar(static_pa: float, total_pa: float) -> float:
     """Free-stream dynamic pressure rho V^2 / 2 (Pa) from static and total pressure (Pa)."""
     m = pitot_mach(static_pa, total_pa)
     return 0.5 * GAMMA * static_pa * m * m
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def onboard_qbar(fs, air) -> float:
     """The onboard model's q-bar (Pa): air = (source, p_static, p_total), source 0 for the ISA
     at the measured altitude and true airspeed (fs[0], fs[1]), 1 for the pitot-static probe."""

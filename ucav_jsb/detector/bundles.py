@@ -7,9 +7,11 @@ typed and unboxed on every call (measured on this machine: about 0.05 us each be
 as long as the detector are laid out at construction in one float64 buffer per object, the
 estimator's and the isolator's; the objects keep views of it under their old names (what
 Python reads or writes in them, outputs, probe state, the isolator's restart and latch, is
-what the kernels see), and a kernel call passes that buffer, the counters and the sample's own
-signals. (A structref holding the arrays was measured too: it is typed through Python on every
-call, about 0.45 us, no cheaper than the arrays it saves.)
+what the kernels see), and a kernel call passes that buffer and the sample's own signals. The
+counters (outputs or namings so far, samples so far) live in the buffers too, advanced by the
+kernels: each scalar argument, and a tuple returned, costs Python time as well. (A structref
+holding the arrays was measured too: it is typed through Python on every call, about 0.45 us,
+no cheaper than the arrays it saves.)
 
 The kernels here rebuild the views from the buffer's header and call the estimator's and the
 isolator's kernels unchanged; ``flown_paper`` / ``flown_robust`` run both for one sample, in the
@@ -19,7 +21,7 @@ this sample).
 Numba's cache keys a compiled function on its own file only, and the code of the kernels it
 calls is compiled into it: after an edit of estimator.py, robust.py, isolation.py, airdata.py
 or isa.py these kernels (like robust_step after an edit of estimator.py) keep running the old
-code until their cache entries go: delete ucav_jsb/detector/__pycache__/*.nbi and *.nbc.
+code until their cache entries go (jitcache drops them at import when any source changed).
 """
 
 from __future__ import annotations
@@ -34,8 +36,8 @@ from .robust import robust_step
 _HEAD = 4  # header entries per packed array: offset, then up to three dimensions
 
 # Slots of the estimator's buffer (FailureDetector) and of the isolator's (FaultIsolator)
-E_STATE, E_RING, E_OUT, E_AIR, E_DELTA, E_FLOW, E_CH, E_META, E_PAR = range(9)
-I_STATE, I_KINDS, I_LOG, I_META, I_PAR, I_PROBING = range(6)
+E_STATE, E_RING, E_OUT, E_AIR, E_DELTA, E_FLOW, E_CH, E_META, E_PAR, E_COUNT = range(10)
+I_STATE, I_KINDS, I_LOG, I_META, I_PAR, I_PROBING, I_COUNT = range(7)
 
 
 def pack(arrays: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -58,13 +60,13 @@ def pack(arrays: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
     return buf, views
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _v1(buf, j):
     o = int(buf[_HEAD * j])
     return buf[o:o + int(buf[_HEAD * j + 1])]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _v2(buf, j):
     o = int(buf[_HEAD * j])
     a = int(buf[_HEAD * j + 1])
@@ -72,7 +74,7 @@ def _v2(buf, j):
     return buf[o:o + a * b].reshape((a, b))
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _v3(buf, j):
     o = int(buf[_HEAD * j])
     a = int(buf[_HEAD * j + 1])
@@ -81,43 +83,61 @@ def _v3(buf, j):
     return buf[o:o + a * b * c].reshape((a, b, c))
 
 
-@njit(cache=True, nogil=True)
-def paper_sample(eb, events, n_events, k, cur, pos, fs):
+@njit(cache=True, nogil=True, error_model="numpy")
+def paper_sample(eb, events, cur, pos, fs):
     """The paper method's kernel on one sample; returns the new output count."""
-    return _detector_step(_v2(eb, E_STATE), _v3(eb, E_RING), _v2(eb, E_OUT), events,
-                          n_events, k, cur, pos, fs, _v1(eb, E_AIR), _v2(eb, E_DELTA),
-                          _v2(eb, E_FLOW), _v3(eb, E_CH), _v2(eb, E_META), _v1(eb, E_PAR))
+    c = _v1(eb, E_COUNT)  # outputs so far, samples so far
+    n = _detector_step(_v2(eb, E_STATE), _v3(eb, E_RING), _v2(eb, E_OUT), events,
+                       int(c[0]), int(c[1]), cur, pos, fs, _v1(eb, E_AIR), _v2(eb, E_DELTA),
+                       _v2(eb, E_FLOW), _v3(eb, E_CH), _v2(eb, E_META), _v1(eb, E_PAR))
+    c[0] = n
+    c[1] += 1.0
+    return n
 
 
-@njit(cache=True, nogil=True)
-def robust_sample(eb, events, n_events, k, cur, pos, fs):
+@njit(cache=True, nogil=True, error_model="numpy")
+def robust_sample(eb, events, cur, pos, fs):
     """The robust method's kernel on one sample; returns the new output count."""
-    return robust_step(_v2(eb, E_STATE), _v2(eb, E_OUT), events, n_events, k, cur, pos, fs,
-                       _v1(eb, E_AIR), _v2(eb, E_DELTA), _v2(eb, E_FLOW), _v3(eb, E_CH),
-                       _v2(eb, E_META), _v1(eb, E_PAR))
+    c = _v1(eb, E_COUNT)
+    n = robust_step(_v2(eb, E_STATE), _v2(eb, E_OUT), events, int(c[0]), int(c[1]), cur, pos,
+                    fs, _v1(eb, E_AIR), _v2(eb, E_DELTA), _v2(eb, E_FLOW), _v3(eb, E_CH),
+                    _v2(eb, E_META), _v1(eb, E_PAR))
+    c[0] = n
+    c[1] += 1.0
+    return n
 
 
-@njit(cache=True, nogil=True)
-def isolate_sample(ib, n, k, cur, pos, cmd, i_model, f_est, observable, grade, noise):
+@njit(cache=True, nogil=True, error_model="numpy")
+def isolate_sample(ib, cur, pos, cmd, i_model, f_est, observable, grade, noise):
     """The isolator's kernel on one sample; returns the new naming count."""
-    return _isolate_step(_v2(ib, I_STATE), _v1(ib, I_KINDS), _v2(ib, I_LOG), n, k, cur, pos,
-                         cmd, i_model, f_est, observable, grade, noise, _v1(ib, I_PROBING),
-                         _v2(ib, I_META), _v1(ib, I_PAR))
+    c = _v1(ib, I_COUNT)  # namings so far, samples so far
+    n = _isolate_step(_v2(ib, I_STATE), _v1(ib, I_KINDS), _v2(ib, I_LOG), int(c[0]),
+                      int(c[1]), cur, pos, cmd, i_model, f_est, observable, grade, noise,
+                      _v1(ib, I_PROBING), _v2(ib, I_META), _v1(ib, I_PAR))
+    c[0] = n
+    c[1] += 1.0
+    return n
 
 
-@njit(cache=True, nogil=True)
-def flown_paper(eb, ib, events, n_est, n_iso, k_est, k_iso, cur, pos, cmd, fs):
-    """Estimator (paper) then isolator on one sample; returns both new counts."""
-    n_est = paper_sample(eb, events, n_est, k_est, cur, pos, fs)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _isolate_after(eb, ib, cur, pos, cmd, n_before):
     out = _v2(eb, E_OUT)  # rows: current_model_a, failure_est, grade, observable, noise_3sigma
-    return n_est, isolate_sample(ib, n_iso, k_iso, cur, pos, cmd, out[0], out[1], out[3],
-                                 out[2], out[4])
+    n_iso = isolate_sample(ib, cur, pos, cmd, out[0], out[1], out[3], out[2], out[4])
+    return int(_v1(eb, E_COUNT)[0]) + n_iso - n_before
 
 
-@njit(cache=True, nogil=True)
-def flown_robust(eb, ib, events, n_est, n_iso, k_est, k_iso, cur, pos, cmd, fs):
-    """Estimator (robust) then isolator on one sample; returns both new counts."""
-    n_est = robust_sample(eb, events, n_est, k_est, cur, pos, fs)
-    out = _v2(eb, E_OUT)
-    return n_est, isolate_sample(ib, n_iso, k_iso, cur, pos, cmd, out[0], out[1], out[3],
-                                 out[2], out[4])
+@njit(cache=True, nogil=True, error_model="numpy")
+def flown_paper(eb, ib, events, cur, pos, cmd, fs):
+    """Estimator (paper) then isolator on one sample; returns how many outputs and namings
+    this sample added (0 on almost every sample: nothing for Python to collect)."""
+    n_before = int(_v1(eb, E_COUNT)[0] + _v1(ib, I_COUNT)[0])
+    paper_sample(eb, events, cur, pos, fs)
+    return _isolate_after(eb, ib, cur, pos, cmd, n_before)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def flown_robust(eb, ib, events, cur, pos, cmd, fs):
+    """Estimator (robust) then isolator on one sample; returns as flown_paper."""
+    n_before = int(_v1(eb, E_COUNT)[0] + _v1(ib, I_COUNT)[0])
+    robust_sample(eb, events, cur, pos, fs)
+    return _isolate_after(eb, ib, cur, pos, cmd, n_before)

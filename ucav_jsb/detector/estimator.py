@@ -65,7 +65,7 @@ _PI1, _PH1, _PD1 = 16, 18, 20  # first sections of the 4th-order filters (2 rows
 _N_STATE = 22
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _bracket(grid, n, x):
     """Index of the interval of grid[:n] holding x and the fraction into it, clamped at the
     ends as JSBSim's tables are."""
@@ -79,7 +79,7 @@ def _bracket(grid, n, x):
     return j, (x - grid[j]) / (grid[j + 1] - grid[j])
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _lookup(i, d, f, delta, flow, nd, nf, ch):
     """Bilinear interpolation in surface i's table (nd rows, nf columns)."""
     r0, tr = _bracket(delta[i], nd, d)
@@ -90,7 +90,7 @@ def _lookup(i, d, f, delta, flow, nd, nf, ch):
     return a + (b - a) * tc
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
     """One exact-ZOH second-order low-pass section on state rows r, r+1 of column i.
     Returns the new output, the new rate and the rate before the step."""
@@ -102,7 +102,7 @@ def _section(st, r, i, u, ad00, ad01, ad10, ad11, bd0, bd1):
     return y1, y2, x2
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, delta, flow, ch,
                meta, par, order4, pre_row=-1, pre_a=0.0):
     """Steps 1-3 for surface i, shared by every method: the onboard model's healthy hinge
@@ -157,7 +157,7 @@ def _front_end(st, i, sample_index, cur_i, pos_i, qbar, alpha_deg, beta_deg, del
     return st[_FH1, i] / (gear * cm), jeq * gear * dd / cm
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _detector_step(st, ring, out, events, n_events, sample_index, cur, pos, fs, air,
                    delta, flow, ch, meta, par):
     """One sample for every surface; arguments are packed because each array argument
@@ -296,8 +296,6 @@ class FailureDetector:
         self._out = np.zeros((N_OUT, n_surfaces))
         self._out[4] = np.nan
         self._events = np.zeros((INITIAL_OUTPUT_ROWS, 4))
-        self._n_events = 0
-        self._k = 0
         filt = _filter_coefficients(config.filter_hz, self.sample_dt_s)
         self._par = np.concatenate([filt, [
             math.exp(-self.sample_dt_s / config.estimator_tau_s), config.min_current_a,
@@ -373,16 +371,26 @@ class FailureDetector:
 
         # the arrays every sample's kernel call needs, in one buffer (see bundles); the
         # attributes become views of it, the model's tables are copied in
+        # (and the counters: outputs so far, samples so far, which the kernels advance)
         self._buf, (self._st, self._ring, self._out, self._air, _, _, _, self._meta,
-                    self._par) = bundles.pack([
+                    self._par, self._count) = bundles.pack([
                         self._st, self._ring, self._out, self._air, model.delta_deg,
-                        model.flow_deg, model.ch, self._meta, self._par])
+                        model.flow_deg, model.ch, self._meta, self._par, np.zeros(2)])
         self._kernel = bundles.robust_sample if self._robust else bundles.paper_sample
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3],
                      "noise_3sigma": self._out[4]}
-        # beyond this many outputs the log may lack room for one more sample's (_prepare)
+        # beyond this many outputs the log may lack room for one more sample's (_make_room)
         self._room = self._events.shape[0] - n_surfaces
+
+    @property
+    def _n_events(self) -> int:
+        return int(self._count[0])
+
+    @property
+    def _k(self) -> int:
+        """Samples consumed so far."""
+        return int(self._count[1])
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray,
                flight_state: np.ndarray, pitot_pa: np.ndarray | None = None
@@ -390,31 +398,31 @@ class FailureDetector:
         """Consume one sample (SI; ``pitot_pa`` the measured static and total pressure,
         needed with ``qbar_source: pitot``). Returns views of this sample's outputs per
         surface (reused buffers: copy to keep)."""
-        if self._pitot or self._n_events > self._room:
-            self._prepare(pitot_pa)
-        self._n_events = self._kernel(self._buf, self._events, self._n_events, self._k,
-                                      current_a, position_rad, flight_state)
+        if self._pitot:
+            self._set_pressures(pitot_pa)
+        if self._kernel(self._buf, self._events, current_a, position_rad,
+                        flight_state) > self._room:
+            self._make_room()
         if self.probe_rad is not None:
             self._probe_step()
-        self._k += 1
         return self.view
 
-    def _prepare(self, pitot_pa: np.ndarray | None) -> None:
-        """Before a sample's kernel call, when the q-bar is the pitot's or the output log
-        may be full: this sample's pressures in, and room for the outputs it may add."""
-        if self._pitot:
-            if pitot_pa is None:
-                raise ValueError("qbar_source 'pitot' needs the sample's pitot_pa")
-            self._air[1] = pitot_pa[0]
-            self._air[2] = pitot_pa[1]
+    def _set_pressures(self, pitot_pa: np.ndarray | None) -> None:
+        """Before a sample's kernel call, with the pitot's q-bar: this sample's pressures."""
+        if pitot_pa is None:
+            raise ValueError("qbar_source 'pitot' needs the sample's pitot_pa")
+        self._air[1] = pitot_pa[0]
+        self._air[2] = pitot_pa[1]
+
+    def _make_room(self) -> None:
+        """After a sample that left the output log short of room for the next one's (one
+        output per surface at most): grow it, never drop one."""
         n_s = self._out.shape[1]
-        need = self._n_events + n_s
-        if need > self._events.shape[0]:
-            # one sample adds at most one output per surface: grow, never drop one
-            grown = np.zeros((max(2 * self._events.shape[0], need), 4))
-            grown[:self._n_events] = self._events[:self._n_events]
-            self._events = grown
-            self._room = grown.shape[0] - n_s
+        n = self._n_events
+        grown = np.zeros((max(2 * self._events.shape[0], n + n_s), 4))
+        grown[:n] = self._events[:n]
+        self._events = grown
+        self._room = grown.shape[0] - n_s
 
     def _probe_step(self) -> None:
         """Probe a surface while the slow mean of its model current (the probe's own
@@ -423,10 +431,11 @@ class FailureDetector:
         too noisy: a rudder whose load swings through zero in a bank sine); switched only at
         the start of a period, so every excitation is whole periods of a zero-mean sine.
         With ``when: always`` every listed surface is probed from the first sample on."""
+        k = self._k - 1  # the sample the kernel just consumed
         lam = self._probe_lam
         self._probe_load *= lam
         self._probe_load += (1.0 - lam) * self._out[0]
-        j = self._k % self._probe_n
+        j = k % self._probe_n
         if j == 0 and self._probe_always:
             self._probe_on[:] = self._probe_mask
         elif j == 0:
@@ -434,7 +443,7 @@ class FailureDetector:
             if self._resolved_row is not None:
                 need |= self._st[self._resolved_row] == 0.0
             self._probe_on[:] = self._probe_mask & need
-            if self._k == 0:
+            if k == 0:
                 self._probe_on[:] = False  # no load known yet
         self.probe_rad[:] = self._probe_on * self._probe_sign * (self._probe_amp
                                                                  * self._probe_sin[j])

@@ -25,7 +25,7 @@ T11_K = T0_K + LAPSE_K_PER_M * H_TROPOPAUSE_M
 P11_PA = P0_PA * (T11_K / T0_K) ** (-G0 / (R_AIR * LAPSE_K_PER_M))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def isa_temperature_pressure(altitude_m: float) -> tuple[float, float]:
     """Temperature (K) and pressure (Pa) at geometric altitude (m)."""
     h = R_EARTH_M * altitude_m / (R_EARTH_M + altitude_m)
@@ -35,7 +35,7 @@ def isa_temperature_pressure(altitude_m: float) -> tuple[float, float]:
     return T11_K, P11_PA * math.exp(-G0 * (h - H_TROPOPAUSE_M) / (R_AIR * T11_K))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def isa_density(altitude_m: float) -> float:
     """Density (kg/m^3) at geometric altitude (m)."""
     t, p = isa_temperature_pressure(altitude_m)

@@ -160,7 +160,7 @@ _NONE, _LOSS, _STUCK, _HARD, _FLOAT, _OSC, _MOTOR = (FAULT_CODE[k] for k in FAUL
 _N_STATE = 58
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _start_half_cycle(st, i, sign, r, p, t_now):
     """The oscillation test's next half cycle of residual sign ``sign`` starts now."""
     st[_OSIGN, i] = sign
@@ -172,7 +172,7 @@ def _start_half_cycle(st, i, sign, r, p, t_now):
     st[_OSTART, i] = t_now
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est, observable,
                   grade, noise, probing, meta, par):
     """One sample for every surface. meta rows: travel (rad), no-load rate w0 (rad/s),
@@ -500,8 +500,6 @@ class FaultIsolator:
         self._kinds = np.zeros(n_surfaces)
         self._probing = np.zeros(n_surfaces)
         self._events = np.zeros((n_surfaces + 1, 3))
-        self._n = 0
-        self._k = 0
         motors = model.motors
         self._meta = np.array([[m.travel_rad for m in motors],
                                [m.supply_v / (m.ce_v_s_per_rad * m.gear_ratio) for m in motors],
@@ -538,10 +536,11 @@ class FaultIsolator:
         from .bundles import isolate_sample, pack
 
         # the arrays every sample's kernel call needs, in one buffer (see bundles); the
-        # attributes become views of it
+        # attributes become views of it (the counters: namings so far, samples so far)
         self._buf, (self._st, self._kinds, self._events, self._meta, self._par,
-                    self._probing) = pack([self._st, self._kinds, self._events, self._meta,
-                                           self._par, self._probing])
+                    self._probing, self._count) = pack([
+                        self._st, self._kinds, self._events, self._meta, self._par,
+                        self._probing, np.zeros(2)])
         self._kernel = isolate_sample
 
     def update(self, current_a: np.ndarray, position_rad: np.ndarray, command_rad: np.ndarray,
@@ -551,12 +550,16 @@ class FaultIsolator:
         surfaces the probe excites this sample (None: none)."""
         if probing is not None:
             np.copyto(self._probing, probing)
-        self._n = self._kernel(
-            self._buf, self._n, self._k, current_a, position_rad, command_rad,
-            estimate["current_model_a"], estimate["failure_est"], estimate["observable"],
-            estimate["grade"], estimate.get("noise_3sigma", self._no_noise))
-        self._k += 1
+        self._kernel(self._buf, current_a, position_rad, command_rad,
+                     estimate["current_model_a"], estimate["failure_est"],
+                     estimate["observable"], estimate["grade"],
+                     estimate.get("noise_3sigma", self._no_noise))
         return self._kinds
+
+    @property
+    def _n(self) -> int:
+        """Namings so far."""
+        return int(self._count[0])
 
     @property
     def events(self) -> list[tuple[float, int, int]]:
@@ -597,6 +600,8 @@ class DiagnosingDetector:
         # Both kernels in one compiled call per sample (see bundles), for this package's
         # estimator when it does not probe (the probe's offset is set between the two).
         self._flown = None
+        self._ebuf = getattr(estimator, "_buf", None)
+        self._ibuf = getattr(isolator, "_buf", None)
         from .estimator import FailureDetector
 
         if (isinstance(estimator, FailureDetector) and estimator.probe_rad is None
@@ -608,26 +613,27 @@ class DiagnosingDetector:
     def update(self, current_a: np.ndarray, position_rad: np.ndarray, command_rad: np.ndarray,
                flight_state: np.ndarray, pitot_pa: np.ndarray | None = None
                ) -> dict[str, np.ndarray]:
-        estimator, isolator = self.estimator, self.isolator
         if self._flown is not None:
-            if estimator._pitot or estimator._n_events > estimator._room:
-                estimator._prepare(pitot_pa)
-            estimator._n_events, isolator._n = self._flown(
-                estimator._buf, isolator._buf, estimator._events, estimator._n_events,
-                isolator._n, estimator._k, isolator._k, current_a, position_rad, command_rad,
-                flight_state)
-            estimator._k += 1
-            isolator._k += 1
-        else:
-            est = estimator.update(current_a, position_rad, flight_state, pitot_pa)
-            probe = self.probe_rad
-            if probe is not None:
-                # an estimator that probes has the command path add its offset, set in this
-                # update, before the servo sees the command: the servo's command is the sum
-                self._cmd_probed = np.add(command_rad, probe, out=self._cmd_probed)
-                command_rad = self._cmd_probed
-            isolator.update(current_a, position_rad, command_rad, est,
-                            getattr(estimator, "probing", None))
+            estimator = self.estimator
+            if estimator._pitot:
+                estimator._set_pressures(pitot_pa)
+            # the call returns how many outputs and namings this sample added
+            if self._flown(self._ebuf, self._ibuf, estimator._events, current_a, position_rad,
+                           command_rad, flight_state):
+                if estimator._n_events > estimator._room:
+                    estimator._make_room()
+                self._collect()
+            return self.view
+        estimator, isolator = self.estimator, self.isolator
+        est = estimator.update(current_a, position_rad, flight_state, pitot_pa)
+        probe = self.probe_rad
+        if probe is not None:
+            # an estimator that probes has the command path add its offset, set in this
+            # update, before the servo sees the command: the servo's command is the sum
+            self._cmd_probed = np.add(command_rad, probe, out=self._cmd_probed)
+            command_rad = self._cmd_probed
+        isolator.update(current_a, position_rad, command_rad, est,
+                        getattr(estimator, "probing", None))
         if estimator._n_events != self._seen_est or isolator._n != self._seen_iso:
             self._collect()
         return self.view

@@ -261,7 +261,7 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
 
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _new_stretch(st, i, f, sdt):
     """Surface i's acceptance stretch starts again at this sample (estimate f)."""
     st[_ANCT, i] = sdt
@@ -270,7 +270,7 @@ def _new_stretch(st, i, f, sdt):
     st[_ATSUM, i] = 0.0
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _accumulate(st, i, sums, lam, x, y, s, z1, z3):
     """Add one sample (x, y, friction regressor s; instruments z1, z3) to the sums in rows
     ``sums``, the old ones weighed by lam."""
@@ -280,7 +280,7 @@ def _accumulate(st, i, sums, lam, x, y, s, z1, z3):
         st[sums[r], i] = lam * st[sums[r], i] + vals[r]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _drop_pending(st, i):
     """The quarantined samples are not healthy (an alarm) or not informative (a gate)."""
     for r in range(N_SUMS):
@@ -289,7 +289,7 @@ def _drop_pending(st, i):
     st[_AFULL, i] = 0.0
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _residual(st, i, sums, a, b, c):
     """Mean square of y - (a x + b + c s) over the samples of the sums in rows ``sums``."""
     n = st[sums[0], i]
@@ -300,7 +300,7 @@ def _residual(st, i, sums, a, b, c):
                      + b * c * st[sums[6], i])) / n
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
     """The healthy line y = a x + b + c s from the sums in rows ``sums`` (n, x, y, xx, xy,
     yy, s, ss, sx, sy of n samples; x the model hinge current, y the measured, A; s the
@@ -379,7 +379,7 @@ def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
             (r0 * c02 + r1 * c12 + r2 * c22) / det)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delta, flow, ch,
                 meta, par):
     """One sample for every surface (argument layout as the paper's kernel, without its
