@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 import yaml
-from numba import njit
+from numba import literal_unroll, njit
 
 from ucav_jsb.aircraft import AircraftError, read_manifest
 from ucav_jsb.config.scenario import Scenario
@@ -144,7 +144,10 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     and keeps the history up to the failure. Setup failures (trim) raise RunFailure.
 
     ``detector_factory(scenario, sensor_config, dt_s)`` builds the object whose
-    ``update(sample)`` consumes each sensor sample; ``on_sample(sample, detector_outputs)`` is
+    ``update(sample, command_rad)`` consumes each sensor sample and returns its outputs, a
+    mapping of ``results.columns.DETECTOR_KEYS`` to per-surface arrays (the record reads the
+    arrays of a mapping once per mapping object: a detector that returns the same mapping
+    keeps its arrays in it and writes into them); ``on_sample(sample, detector_outputs)`` is
     called after it with the same (reused) sample, for a caller that watches the flight.
     ``progress(done_steps, total_steps)`` is called about 200 times.
 
@@ -224,7 +227,11 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     # recording kernel fills with plain copies (SI, radians); reordered and converted to the
     # documented columns once at the end.
     raw = np.full((n_rows, raw_width(with_det, surfaces)), np.nan)
-    det_buf = np.full((len(DETECTOR_SIGNALS), n_s), np.nan)
+    # The detector's output arrays in DETECTOR_KEYS order, which the record reads each row:
+    # NaN until it has given its first outputs, then those of the mapping it last returned
+    # (its arrays are reused buffers; a mapping returned again is not looked up again).
+    det_rows = tuple(np.full(n_s, np.nan) for _ in DETECTOR_SIGNALS)
+    det_seen = None
     sp_buf = np.zeros(4)
     row = 0
 
@@ -278,12 +285,12 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                 sp_buf[1] = roll_sp[k]
                 sp_buf[2] = head_sp[k]
                 sp_buf[3] = speed_sp[k]
-                if det_out is not None:
-                    for j, key in enumerate(DETECTOR_KEYS):
-                        det_buf[j] = det_out[key]
+                if det_out is not None and det_out is not det_seen:
+                    det_seen = det_out
+                    det_rows = tuple(det_out[key] for key in DETECTOR_KEYS)
                 _record(raw[row], k * dt, cmd, bank.position_rad, sample_pos, sample_cur,
                         bank.current_a, hinge, failure_true, kind_true, fstate, sp_buf,
-                        det_buf)
+                        det_rows)
                 row += 1
                 # Checked at the output rate: a NaN or an excursion is caught within a stride.
                 if not (math.isfinite(fs[0]) and math.isfinite(fs[1]) and math.isfinite(fs[2])):
@@ -356,7 +363,6 @@ def _put(r, o, blk):
 
 @njit(cache=True, nogil=True)
 def _record(r, t, cmd, pos, pos_meas, cur_meas, cur_true, hinge, fail, kind, fs, sp, det):
-    n = cmd.shape[0]
     r[0] = t
     o = _put(r, 1, cmd)
     o = _put(r, o, pos)
@@ -369,9 +375,8 @@ def _record(r, t, cmd, pos, pos_meas, cur_meas, cur_true, hinge, fail, kind, fs,
     o = _put(r, o, fs)
     o = _put(r, o, sp)
     if r.shape[0] > o:
-        for i in range(det.shape[0]):
-            for j in range(n):
-                r[o + i * n + j] = det[i, j]
+        for blk in literal_unroll(det):
+            o = _put(r, o, blk)
 
 
 def _check_envelope(fs: list[float], t: float) -> None:
