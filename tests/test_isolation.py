@@ -261,7 +261,10 @@ def test_a_loss_on_a_slow_loaded_servo_is_not_read_as_a_jam_after_its_grade() ->
     current is 0.7 of the model's while the yaw disturbance moves the load. A load fit over
     both sides of the hit read that step as a load the current does not follow and named the
     graded loss stuck 0.97 s later (sweep_flying_wing cases 154 and 188, found on the merge);
-    the fit restarts at a graded loss, so the grade stays the one diagnosis."""
+    the fit restarts at a graded loss, so the grade stays the one diagnosis. With the robust
+    method (the default) the grade comes 0.2 s after the hit, while the smoothed currents
+    still settle from the step: a fit restarted then read the settling as a frozen load
+    (named stuck 1.7 s later, both cases) until it waited FROZEN_SETTLE_S."""
     r = ucav_jsb.simulate({"aircraft": "flying_wing", "duration_s": 9.0,
                            "initial": {"altitude_m": 1000.0, "airspeed_mps": 150.0},
                            "damage": [{"at_s": 3.0, "surface": "drag_rudder_right",

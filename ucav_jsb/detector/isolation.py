@@ -110,6 +110,13 @@ FROZEN_MIN_STD_A = 0.006
 FROZEN_SMOOTH_S = 0.3
 FROZEN_SLOPE = 0.3
 FROZEN_CONFIRM_S = 0.2
+# After a graded loss the load fit restarts (restart_load_fit) and waits this long: the
+# smoothed currents it fits still carry the hit's step for a few FROZEN_SMOOTH_S, the model
+# current rising to the re-trimmed deflection's load while the measured one falls to the
+# share left, which reads as a load the current does not follow (measured: the flying
+# wing's drag rudder, 0.3 loss graded by the robust method 0.2 s after the hit, named stuck
+# 1.7 s later; a grade 0.8 s after the hit, the paper's, came after the transient).
+FROZEN_SETTLE_S = 3.0 * FROZEN_SMOOTH_S
 FROZEN_STILL_DEG = 0.04  # ~3 steps of the 12-bit pot: "has not moved"
 DRIFT_WINDOW_S = 0.6
 DRIFT_STEP_A = 0.0012
@@ -156,8 +163,8 @@ _NONE, _LOSS, _STUCK, _HARD, _FLOAT, _OSC, _MOTOR = (FAULT_CODE[k] for k in FAUL
  _T_STUCK, _T_RUN, _T_STOP, _T_FLOAT, _FSIGN, _OSIGN, _OPEAK, _OPMAX, _OPMIN, _OIMAX, _OIMIN,
  _OSTART, _OCOUNT, _ULO, _OMINH, _OMAXH, _MN, _MSUM, _MMIN, _MMAX, _UHI, _T_CREEP, _RATES,
  _FW, _FX, _FY, _FXX, _FXY, _T_FROZEN, _ANCHOR, _XS, _YS, _DN, _DSUM, _XSUM, _D1, _D2, _D3,
- _X1, _X2, _X3, _NWIN, _D0, _MFS, _MES, _MPROBED) = range(58)
-_N_STATE = 58
+ _X1, _X2, _X3, _NWIN, _D0, _MFS, _MES, _MPROBED, _FHOLD) = range(59)
+_N_STATE = 59
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -234,7 +241,10 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
         st[_YS, i] += par[38] * (st[_CURF, i] - st[_YS, i])
         x = st[_XS, i]
         y = st[_YS, i]
-        if abs(st[_POSF, i] - st[_ANCHOR, i]) > par[37] or not off_stop:
+        settling = st[_FHOLD, i] > 0.0  # after a graded loss (restart_load_fit)
+        if settling:
+            st[_FHOLD, i] -= dt
+        if abs(st[_POSF, i] - st[_ANCHOR, i]) > par[37] or not off_stop or settling:
             st[_ANCHOR, i] = st[_POSF, i]
             # only the record since the surface last moved counts: a moving one's current and
             # model current go through different filters, and a jam holds the surface still
@@ -568,9 +578,11 @@ class FaultIsolator:
     def restart_load_fit(self, surface: int) -> None:
         """Forget the load fit of the frozen-load test on ``surface``: a loss just graded
         there changed the ratio of current to load at its hit, and a fit over both sides of
-        that step reads the step as a load the current does not follow (a jam)."""
+        that step reads the step as a load the current does not follow (a jam); and so
+        does one over the smoothed currents' settling after it (FROZEN_SETTLE_S)."""
         for row in (_FW, _FX, _FY, _FXX, _FXY, _T_FROZEN):
             self._st[row, surface] = 0.0
+        self._st[_FHOLD, surface] = FROZEN_SETTLE_S
 
     def latch(self, surface: int, code: int) -> None:
         """Hold ``code`` on a surface from now on, as if named here (no event of its own)."""
