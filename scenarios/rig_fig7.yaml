@@ -17,7 +17,7 @@ damage:
 sensors: {seed: 1}
 turbulence: none
 output: {rate_hz: 200}
-detector: {}
+detector: {method: paper}   # pinned: the paper's Fig. 7 whatever the default
 rig:
   surface: elevator_left          # the surface whose actuator is external
   host: 127.0.0.1

@@ -15,6 +15,7 @@ base:
     - {at_s: 3.0, surface: elevator_left, failure_rate: 0.5}
   sensors: {seed: 0}
   turbulence: none
+  detector: {method: paper}   # pinned (the default is robust): the paper method's figures
 grid:
   damage[0]:
     - {at_s: 3.0, surface: elevator_left, kind: loss, failure_rate: 0.5}

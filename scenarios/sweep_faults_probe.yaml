@@ -27,6 +27,7 @@ base:
   sensors: {seed: 0}
   turbulence: none
   detector:
+    method: paper   # pinned (the default is robust): the paper method's figures
     probe: {amplitude_deg: 0.4, frequency_hz: 2.0, when: always, roll_pairs: antiphase,
             grade_from_slope: false,
             surfaces: [elevator_left, elevator_right, aileron_left, aileron_right]}

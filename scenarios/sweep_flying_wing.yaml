@@ -14,6 +14,7 @@ base:
     - {at_s: 3.0, surface: elevon_left_outboard, failure_rate: 0.5}
   sensors: {seed: 0}
   turbulence: none
+  detector: {method: paper}   # pinned (the default is robust): the paper method's figures
 grid:
   damage[0].surface: [elevon_left_inboard, elevon_left_outboard, elevon_right_inboard,
                       elevon_right_outboard, drag_rudder_left, drag_rudder_right]

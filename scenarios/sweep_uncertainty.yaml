@@ -23,6 +23,7 @@ base:
     - {at_s: 10.0, surface: elevator_left, failure_rate: 0.5}
   sensors: {seed: 0}
   turbulence: light
+  detector: {method: paper}   # pinned (the default is robust): the paper method's figures
 grid:
   damage[0].surface: [elevator_left, elevator_right, aileron_left, aileron_right, rudder]
   commands: [{}, {roll_deg: {kind: sine, amplitude: 15.0, period_s: 6.0, start_s: 0.5}}]

@@ -12,6 +12,7 @@ base:
     - {at_s: 3.0, surface: elevator_left, failure_rate: 0.5}
   sensors: {seed: 0}
   turbulence: none
+  detector: {method: paper}   # pinned (the default is robust): the paper method's figures
 grid:
   damage[0].surface: [elevator_left, elevator_right, aileron_left, aileron_right, rudder]
   damage[0].failure_rate: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]

@@ -20,13 +20,14 @@ import yaml
 
 TESTS_DIR = Path(__file__).resolve().parent
 
-# A short, healthy flight: damage at 1 s, 3 s flown (the detector needs >= 0.8 s after it).
+# A short flight: damage at 1.5 s, 3 s flown (the paper's detector needs >= 0.8 s after it;
+# the robust method, the default, calibrates over the first second).
 BASE: dict[str, Any] = {
     "aircraft": "ucav",
     "duration_s": 3.0,
     "initial": {"altitude_m": 3000.0, "airspeed_mps": 180.0, "heading_deg": 0.0},
     "commands": {"pitch_deg": 2.0},
-    "damage": [{"at_s": 1.0, "surface": "elevator_left", "failure_rate": 0.5}],
+    "damage": [{"at_s": 1.5, "surface": "elevator_left", "failure_rate": 0.5}],
     "sensors": {"seed": 0},
     "turbulence": "none",
 }

@@ -24,7 +24,8 @@ SHORT = {
     "name": "api-short", "aircraft": "ucav", "duration_s": 3.0,
     "initial": {"altitude_m": 3000.0, "airspeed_mps": 180.0, "heading_deg": 0.0},
     "commands": {"pitch_deg": 2.0},
-    "damage": [{"at_s": 1.0, "surface": "elevator_left", "failure_rate": 0.5}],
+    # after the robust method's calibration (the first second), inside the paper's reach
+    "damage": [{"at_s": 1.5, "surface": "elevator_left", "failure_rate": 0.5}],
     "sensors": {"seed": 4},
 }
 # Inside the scenario's ranges but not trimmable in level flight (see test_cli_run.NO_TRIM).

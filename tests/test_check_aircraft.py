@@ -171,14 +171,16 @@ def test_readme_documents_the_whole_contract() -> None:
     assert missing == []
 
 
+@pytest.mark.parametrize("method, within_s", [("paper", (0.8, 1.0)), ("robust", (0.0, 0.3))])
 @pytest.mark.parametrize("failure_rate", [0.3, 0.7])
-def test_flying_wing_left_outboard_elevon_hit_is_graded_right(failure_rate: float) -> None:
+def test_flying_wing_left_outboard_elevon_hit_is_graded_right(failure_rate: float, method: str,
+                                                               within_s) -> None:
     """On the tailless airframe the detector's tables, columns and scoring follow its manifest:
     a hit on the left outboard elevon (pitch and roll through the mixer) in a bank-sine
-    manoeuvre is graded at the true failure rate within the paper's second, on that surface
-    only, with no output on the five others."""
+    manoeuvre is graded at the true failure rate within the paper's second (the robust
+    method: within its 0.3 s), on that surface only, with no output on the five others."""
     r = ucav_jsb.simulate({
-        "aircraft": "flying_wing", "duration_s": 5.0,
+        "aircraft": "flying_wing", "duration_s": 5.0, "detector": {"method": method},
         "initial": {"altitude_m": 1000.0, "airspeed_mps": 150.0},
         "commands": {"roll_deg": {"kind": "sine", "amplitude": 15.0, "period_s": 6.0,
                                   "start_s": 0.5}},
@@ -191,7 +193,7 @@ def test_flying_wing_left_outboard_elevon_hit_is_graded_right(failure_rate: floa
     (ev,) = r.summary["events"]
     assert ev["outcome"] == "detected"
     assert ev["detected_grade"] == pytest.approx(failure_rate)
-    assert 0.8 <= ev["detection_time_s"] <= 1.0
+    assert within_s[0] <= ev["detection_time_s"] <= within_s[1]
     assert r.summary["false_alarms"] == []
     assert {o["surface"] for o in r.summary["detector_outputs"]} == {"elevon_left_outboard"}
     assert r["elevon_left_outboard_failure_true"][-1] == failure_rate

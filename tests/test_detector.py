@@ -197,7 +197,7 @@ def _scenario(**over):
          "commands": {"pitch_deg": 2.0, "heading_deg": 0.0},
          "damage": [{"at_s": 3.0, "surface": "elevator_left", "failure_rate": 0.4}],
          "sensors": {"seed": 11}, "turbulence": "light", "output": {"rate_hz": 200},
-         "detector": {}}
+         "detector": {"method": "paper"}}
     d.update(over)
     return scenario_from_dict(d, base_dir=REPO)
 
@@ -358,7 +358,7 @@ def run_synthetic(model, i_healthy, k_of_sample, n_samples, delta_deg=DELTA_DEG,
                   fs=None, noise_a=0.0, seed=0, config=None):
     """Feed n samples: constant deflection and flight state, measured current
     k(n) * I_healthy (+ Gaussian noise). Returns (per-sample outputs (n, 4, 5), outputs)."""
-    det = FailureDetector(config or DetectorConfig(), model, DT)
+    det = FailureDetector(config or DetectorConfig(method="paper"), model, DT)
     fs = flight_state() if fs is None else fs
     pos = np.full(len(SURFACES), math.radians(delta_deg))
     rng = np.random.default_rng(seed)
@@ -444,7 +444,7 @@ def test_no_acceptance_before_the_floor_even_for_an_instant_step(tables, actuato
     """With filtering and memory made negligible, the estimate jumps almost at once: the
     output must still wait the two 0.4 s windows (and not come much later either)."""
     ih = healthy_hinge_current(tables, actuators, DELTA_DEG)
-    cfg = DetectorConfig(filter_hz=200.0, estimator_tau_s=0.001)
+    cfg = DetectorConfig(method="paper", filter_hz=200.0, estimator_tau_s=0.001)
     _, outputs = run_synthetic(model, ih, _step(0.6), 5000, config=cfg)
     for i, s in enumerate(SURFACES):
         (t, _, g), = _grade_changes(outputs, i)
@@ -537,7 +537,8 @@ def test_half_step_setup_would_flicker_without_hysteresis(tables, actuators, mod
     """The previous test can fail: with no hysteresis the same stream changes grade often."""
     ih = healthy_hinge_current(tables, actuators, DELTA_DEG)
     _, outputs = run_synthetic(model, ih, lambda n: 1.0 if n < 1000 else 0.75, 21000,
-                               noise_a=1e-3, seed=7, config=DetectorConfig(hysteresis=0.0))
+                               noise_a=1e-3, seed=7,
+                               config=DetectorConfig(method="paper", hysteresis=0.0))
     assert len(_grade_changes(outputs, 0)) > 3
 
 
@@ -554,9 +555,11 @@ def test_healthy_steady_stream_gives_no_output(tables, actuators, model) -> None
 # ------------------------------------------------------------------------------------------
 
 
-def test_config_defaults_are_the_papers() -> None:
+def test_config_defaults_are_the_papers_but_the_method() -> None:
+    """The robust method is the default (it beats the paper's on every figure of issue 10's
+    table, README); the paper's own settings keep the paper's values."""
     c = DetectorConfig.model_validate({})
-    assert c.method == "paper"
+    assert c.method == "robust"
     assert c.window_s == 0.4
     assert c.max_change == 0.06
     assert c.grade_step == 0.1

@@ -130,7 +130,7 @@ def _manoeuvre_scenario(name: str):
     d = {"name": f"healthy-{name}", "aircraft": "ucav", "duration_s": 120.0, "dt_s": 0.001,
          "initial": {"altitude_m": 3000.0, "airspeed_mps": 180.0, "heading_deg": 0.0},
          "commands": MANOEUVRES[name], "turbulence": "moderate", "sensors": {"seed": 3},
-         "output": {"rate_hz": 100}, "detector": {}}
+         "output": {"rate_hz": 100}, "detector": {"method": "paper"}}
     return scenario_from_dict(d, base_dir=REPO)
 
 
@@ -180,7 +180,7 @@ def test_healthy_manoeuvring_flight_no_false_alarm(name, record_property) -> Non
 # Beating the paper: its check needs two consecutive 0.4 s windows, a 0.8 s floor on the
 # detection time. With two 0.2 s windows (everything else the paper's) the same detector is
 # graded right in about half the time, with no false alarm in the manoeuvring flights.
-FAST = {"window_s": 0.2}
+FAST = {"method": "paper", "window_s": 0.2}
 
 
 @pytest.mark.parametrize("name", ["paper_fig7_constant.yaml", "paper_fig8_sine.yaml"])
@@ -224,9 +224,9 @@ def test_lightly_loaded_rudder_needs_the_fourth_order_filter() -> None:
     differentiated into the inertia current (0.057 A per rad/s^2 through the rudder's 43:1
     gear), keeps the estimate from settling within 6 %: no output. Two sections in cascade
     make that noise roll off and the same case is graded right within a second."""
-    default = _rudder_case({})
+    default = _rudder_case({"method": "paper"})
     assert default.summary["events"][0]["outcome"] in ("missed", "unobservable"), _describe(default)
-    fourth = _rudder_case({"filter_order": 4, "filter_hz": 7.0})
+    fourth = _rudder_case({"method": "paper", "filter_order": 4, "filter_hz": 7.0})
     e = fourth.summary["events"][0]
     assert e["outcome"] == "detected" and e["detection_time_s"] <= 1.0, _describe(fourth)
     assert fourth.summary["false_alarms"] == []

@@ -68,7 +68,8 @@ def test_calibration_absorbs_a_multiplicative_model_error(model, ih, scale) -> N
 
 def test_paper_reads_the_same_model_error_as_damage(model, ih) -> None:
     """Why calibration earns its place: 20 % model error grades a healthy surface 0.2."""
-    _, out = fly_synthetic(model, ih, lambda t: 1.0, 4.0, 0.8, config=DetectorConfig())
+    _, out = fly_synthetic(model, ih, lambda t: 1.0, 4.0, 0.8,
+                         config=DetectorConfig(method="paper"))
     assert [g for _, _, _, g in out] == [pytest.approx(0.2)] * len(SURFACES)
 
 

@@ -128,6 +128,12 @@ def test_clear_is_a_live_event_with_no_failure(flight) -> None:
 
 def test_a_live_hit_is_graded_and_saved_with_source_live(flight, tmp_path) -> None:
     session, url = flight
+    # the hit after the robust method's calibration (its first second of flight), on which
+    # an earlier one would be learnt as healthy
+    if state(url)["time_s"] < 1.5:
+        assert call(url, "api/resume", {})[0] == 200
+        wait_until(lambda: state(url)["time_s"] >= 1.5, what="the flight to reach 1.5 s")
+        assert call(url, "api/pause")[0] == 200
     code, reply = call(url, "api/damage", {"surface": "elevator_left", "failure_rate": 0.4})
     assert code == 200 and reply["source"] == "live"
     at_s = reply["at_s"]

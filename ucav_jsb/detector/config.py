@@ -177,7 +177,7 @@ class DetectorConfig(StrictModel):
     """The detector's settings; every field has the paper's value (or ours) as default."""
 
     method: Literal[METHODS] = Field(  # type: ignore[valid-type]
-        "paper", description="'paper': the paper's current-ratio estimate; 'robust': the same "
+        "robust", description="'paper': the paper's current-ratio estimate; 'robust': the same "
         "estimate against an in-flight calibration, with a change test and saturation "
         "gating; 'none': no detector."
     )
