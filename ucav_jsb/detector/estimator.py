@@ -385,6 +385,7 @@ class FailureDetector:
 
     @property
     def _n_events(self) -> int:
+        """Graded outputs so far."""
         return int(self._count[0])
 
     @property
