@@ -615,6 +615,11 @@ def test_output_log_grows_instead_of_dropping(captured_run, monkeypatch) -> None
 
     big, big_outputs = _replay(captured_run, captured_run["samples"])
     monkeypatch.setattr(estimator, "INITIAL_OUTPUT_ROWS", 0)
+    # the kernels write without checking: room for one sample's outputs from the start
+    sc = captured_run["scenario"]
+    fresh = FailureDetector(sc.detector, OnboardModel.from_aircraft(sc.aircraft_dir),
+                            captured_run["sample_dt"])
+    assert fresh._events.shape[0] >= len(fresh.model.motors)
     small, small_outputs = _replay(captured_run, captured_run["samples"])
     assert len(big_outputs) >= 1
     assert small_outputs == big_outputs

@@ -382,6 +382,7 @@ class FailureDetector:
                      "noise_3sigma": self._out[4]}
         # beyond this many outputs the log may lack room for one more sample's (_make_room)
         self._room = self._events.shape[0] - n_surfaces
+        self._make_room()  # before the first sample too: the kernels never check
 
     @property
     def _n_events(self) -> int:
@@ -416,10 +417,12 @@ class FailureDetector:
         self._air[2] = pitot_pa[1]
 
     def _make_room(self) -> None:
-        """After a sample that left the output log short of room for the next one's (one
-        output per surface at most): grow it, never drop one."""
-        n_s = self._out.shape[1]
+        """Grow the output log when it is short of room for the next sample's outputs (one
+        per surface at most), never dropping one."""
         n = self._n_events
+        if n <= self._room:
+            return
+        n_s = self._out.shape[1]
         grown = np.zeros((max(2 * self._events.shape[0], n + n_s), 4))
         grown[:n] = self._events[:n]
         self._events = grown

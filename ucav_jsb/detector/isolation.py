@@ -632,8 +632,7 @@ class DiagnosingDetector:
             # the call returns how many outputs and namings this sample added
             if self._flown(self._ebuf, self._ibuf, estimator._events, current_a, position_rad,
                            command_rad, flight_state):
-                if estimator._n_events > estimator._room:
-                    estimator._make_room()
+                estimator._make_room()
                 self._collect()
             return self.view
         estimator, isolator = self.estimator, self.isolator
