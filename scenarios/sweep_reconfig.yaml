@@ -16,8 +16,9 @@
 # Every flight is on sweep_uncertainty's uncertain plant (its monte_carlo vary keys, the
 # failure rate left to the damage cases): hinge scale and offset, winding resistance and
 # torque constant, shaft friction, current-sensor offset and gain, potentiometer offset, a
-# non-standard day and a steady wind; light turbulence. Draws and noise seeds are per case,
-# so the modes of one damage case fly different draws of the same uncertain plant.
+# non-standard day and a steady wind; light turbulence. The control key is paired
+# (monte_carlo.paired): the ten modes of one damage case fly the same draws and noise seed,
+# so each mode is compared with the others on the same flight.
 name: sweep-reconfig
 base:
   aircraft: ucav
@@ -74,6 +75,7 @@ grid:
 monte_carlo:
   runs: 1
   seed: 2031
+  paired: [control]   # every mode flies the same draws and noise
   vary:
     plant.hinge_scale.elevator_left: {normal: [1.0, 0.1]}
     plant.hinge_scale.elevator_right: {normal: [1.0, 0.1]}

@@ -53,6 +53,7 @@ grid:
 monte_carlo:
   runs: 1
   seed: 2032
+  paired: [control]   # every mode flies the same draws and noise
   vary:
     plant.hinge_scale.elevon_left_inboard: {normal: [1.0, 0.1]}
     plant.hinge_scale.elevon_left_outboard: {normal: [1.0, 0.1]}

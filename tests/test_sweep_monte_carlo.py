@@ -118,3 +118,48 @@ def test_drawn_values_identical_across_worker_counts(tmp_path: Path) -> None:
     assert all(r["status"] == "ok" for r in one + two)
     for a, b in zip(one, two):
         assert a["summary"]["events"] == b["summary"]["events"]
+
+
+def _paired(paired, runs=2):
+    grid = {"damage[0].surface": ["elevator_left", "aileron_left", "rudder"],
+            "control": [{"allocation": "mixer"}, {"allocation": "wls"}]}
+    d = {"name": "mc", "base": BASE, "grid": grid,
+         "monte_carlo": {"runs": runs, "seed": 5, "vary": VARY, "paired": paired}}
+    return sweep_from_dict(d, Path.cwd())
+
+
+def _drawn(c):
+    return ({k: c.values[k] for k in VARY}, c.seed, c.scenario["sensors"]["seed"])
+
+
+def test_paired_grid_key_shares_draws_and_seed_across_its_values() -> None:
+    sw = _paired(["control"])
+    by_point: dict = {}
+    for c in sw.cases():
+        by_point.setdefault((c.values["damage[0].surface"], c.run), []).append(c)
+    assert len(by_point) == 6
+    for group in by_point.values():
+        assert [g.values["control"]["allocation"] for g in group] == ["mixer", "wls"]
+        assert _drawn(group[0]) == _drawn(group[1])
+        assert group[0].case_id != group[1].case_id  # different flights, same draws
+    # the unpaired points and the repeats still fly their own draws
+    assert len({_drawn(g[0])[1] for g in by_point.values()}) == 6
+    # the draws of the unpaired points are those of the sweep without the paired key
+    plain = sweep_from_dict({"name": "mc", "base": BASE,
+                             "grid": {"damage[0].surface": ["elevator_left", "aileron_left",
+                                                            "rudder"]},
+                             "monte_carlo": {"runs": 2, "seed": 5, "vary": VARY}}, Path.cwd())
+    assert [_drawn(c) for c in plain.cases()] == [
+        _drawn(g[0]) for g in by_point.values()]
+
+
+def test_no_paired_key_leaves_every_case_its_own_draws() -> None:
+    sw = _paired([])
+    assert len({c.seed for c in sw.cases()}) == len(sw.cases()) == 12
+
+
+def test_a_paired_key_that_is_not_swept_is_named() -> None:
+    with pytest.raises(SweepError) as err:
+        _paired(["control", "initial"])
+    assert any(p.path == "monte_carlo.paired[1]" and "not a grid key" in p.message
+               for p in err.value.problems)

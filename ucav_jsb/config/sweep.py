@@ -4,7 +4,9 @@ built and validated before anything runs.
 The cases are the cartesian product of the grid (in file order) repeated `monte_carlo.runs`
 times. Every case gets a seed from the root seed and its index (numpy SeedSequence), so
 results do not depend on the worker count, the executor or the completion order; and a
-deterministic id, a hash of its resolved scenario (seed included).
+deterministic id, a hash of its resolved scenario (seed included). Grid keys named in
+`monte_carlo.paired` do not count in that index: cases that differ only in them share their
+draws and seed, so they fly the same uncertain plant and the same noise.
 """
 
 from __future__ import annotations
@@ -108,6 +110,11 @@ class MonteCarlo(StrictModel):
                                             "anyOf": [m.model_json_schema()
                                                       for m in (Normal, Uniform, Choice)]}},
         "additionalProperties": False})] = Field(default_factory=dict)
+    paired: list[str] = Field(
+        default_factory=list, description="Grid keys whose values fly the same flight: cases "
+        "that differ only in these keys get the same draws and the same seed (common random "
+        "numbers), so a comparison across their values (e.g. the control modes) is paired, "
+        "flight for flight. Default: none, every case its own draws.")
 
 
 def draw(dist: Normal | Uniform | Choice, rng: np.random.Generator) -> Any:
@@ -302,6 +309,12 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
     axes = [list(v) for v in grid.values()]
     mc = spec.monte_carlo if spec is not None else MonteCarlo()
     runs, root_seed = mc.runs, mc.seed
+    for i, k in enumerate(mc.paired):
+        if k not in grid:
+            problems.append(Problem(f"monte_carlo.paired[{i}]", f"{k!r} is not a grid key: "
+                                    "only a swept key can be paired"))
+    unpaired = [i for i, k in enumerate(keys) if k not in mc.paired]
+    unpaired_sizes = [len(axes[i]) for i in unpaired]
     for k in mc.vary:
         if k in grid:
             problems.append(Problem(f"monte_carlo.vary.{k}", "is also a grid key: a key is "
@@ -314,11 +327,16 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
     if base_dict is not None:
         seen: dict[tuple[str, str], int] = {}
         index = 0
-        for combo in itertools.product(*axes) if axes else [()]:
+        for at in itertools.product(*(range(len(a)) for a in axes)):
+            combo = tuple(axes[i][j] for i, j in enumerate(at))
+            # the case's place among the unpaired grid points: its draws and seed
+            point = int(np.ravel_multi_index([at[i] for i in unpaired], unpaired_sizes)
+                        ) if unpaired else 0
             for run in range(runs):
                 d = copy.deepcopy(base_dict)
                 values = dict(zip(keys, combo))
-                drawn = case_draws(root_seed, index, mc.vary)
+                stream = point * runs + run
+                drawn = case_draws(root_seed, stream, mc.vary)
                 case_problems: list[Problem] = []
                 for where, vals in (("grid", values), ("monte_carlo.vary", drawn)):
                     for k, v in vals.items():
@@ -328,7 +346,7 @@ def sweep_from_dict(data: Mapping[str, Any], base_dir: Path, name_default: str =
                             case_problems += [Problem(f"{where}.{p.path}", p.message)
                                               for p in exc.problems]
                 values.update(drawn)
-                seed = case_seed(root_seed, index)
+                seed = case_seed(root_seed, stream)
                 d.setdefault("sensors", {})
                 if isinstance(d["sensors"], dict):
                     d["sensors"] = {**d["sensors"], "seed": seed}
