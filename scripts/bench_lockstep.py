@@ -18,12 +18,18 @@ shared with other work, the wall clock adds the waits for a core, which differ f
 trial to the next far more than the loops do (the flights' time then includes their scoring,
 the same for both durations, so the difference still cancels it).
 
-Last line: lockstep_ratio=<x> realtime_factor=<y>[ wls_over_mixer=<z> realtime_factor_wls=<w>]
+Without ``--detector`` the lockstep is also flown with the robust detector (the default
+method), interleaved with the others, and its ratio to bare JSBSim is added
+(``--no-robust`` leaves it out).
+
+Last line: lockstep_ratio=<x> realtime_factor=<y>[ robust_ratio=<r>][ wls_over_mixer=<z>
+realtime_factor_wls=<w>]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -86,6 +92,8 @@ def main(argv=None) -> int:
                     help="with --allocation wls: what reshapes the allocation (default truth)")
     ap.add_argument("--detector", choices=("none", "paper", "robust"), default="none",
                     help="the detector the lockstep flies (default none)")
+    ap.add_argument("--no-robust", action="store_true",
+                    help="without --detector: do not also fly the robust detector")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="cpu: this process's CPU time (see the module docstring)")
     args = ap.parse_args(argv)
@@ -98,19 +106,30 @@ def main(argv=None) -> int:
     simulate(scenario(0.5, args.dt, det, method), detector=det)
     if wls:
         simulate(scenario(0.5, args.dt, det, method, control=wls), detector=det)
-    bare, lock, lock_wls = [], [], []
+    robust = not det and not args.no_robust
+    if robust:
+        simulate(scenario(0.5, args.dt, True, "robust"), detector=True)
+    bare, lock, lock_wls, lock_rob = [], [], [], []
     for _ in range(args.repeats):
         bare.append(bare_loop_s(n, args.dt, cpu or time.perf_counter))
         lock.append(lockstep_loop_s(args.duration, args.dt, det, method, clock=cpu))
+        if robust:
+            lock_rob.append(lockstep_loop_s(args.duration, args.dt, True, "robust", clock=cpu))
         if wls:
             lock_wls.append(lockstep_loop_s(args.duration, args.dt, det, method, control=wls,
                                             clock=cpu))
     b, lk = min(bare), min(lock)
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores, clock "
+          f"{args.clock}")
     print(f"bare JSBSim:  {b / n * 1e6:7.2f} us/step")
     print(f"lockstep:     {lk / n * 1e6:7.2f} us/step")
     ratio = lk / b
     rtf = args.duration / lk
     line = f"lockstep_ratio={ratio:.2f} realtime_factor={rtf:.1f}"
+    if robust:
+        lr = min(lock_rob)
+        print(f"lockstep, robust detector: {lr / n * 1e6:7.2f} us/step")
+        line += f" robust_ratio={lr / b:.2f}"
     if wls:
         lw = min(lock_wls)
         print(f"lockstep wls: {lw / n * 1e6:7.2f} us/step (reconfigure {args.reconfigure})")
