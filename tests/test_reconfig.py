@@ -343,3 +343,38 @@ def test_recovery_reaches_the_events_frame_and_the_sweep_columns(aileron_hardove
                          "summary": res.summary}], [])[0]
     assert row["survived"] is True and row["recovery_time_s"] == frame.loc[0,
                                                                            "recovery_time_s"]
+
+
+def _one_axis_record(t: np.ndarray, u_deg: np.ndarray) -> dict:
+    zero = np.zeros_like(t)
+    return {"time_s": t, "theta_deg": zero, "pitch_cmd_deg": zero, "phi_deg": zero,
+            "roll_cmd_deg": zero, "psi_deg": zero, "heading_cmd_deg": zero,
+            "altitude_m": zero + 1000.0, "airspeed_mps": zero + 150.0, "alpha_deg": zero,
+            "beta_deg": zero, "s_pos_deg": u_deg, "s_cmd_deg": u_deg}
+
+
+def test_the_recoverable_window_leaves_out_the_start_up() -> None:
+    # one surface moving one axis by 1 N m per rad; a loss of 0.5 halves its reach of
+    # +-0.2 rad to +-0.1 N m. The law asked 0.15 rad in the first second only, 0.05 after.
+    t = np.arange(0.0, 8.0, 0.01)
+    u_deg = np.where(t < rc.STARTUP_S, math.degrees(0.15), math.degrees(0.05))
+    rec = _one_axis_record(t, u_deg)
+    lo, hi = np.array([-0.2]), np.array([0.2])
+    ev = {"at_s": 4.0, "surface": "s", "failure_rate": 0.5}
+    got = rc.event_recovery(ev, [ev], rec, ["s"], False, 10.0, None,
+                            lambda *a: np.array([[1.0], [0.0], [0.0]]), lo, hi, hi)
+    assert got["recoverable"] is True  # 0.05 < 0.1: the start-up's 0.15 is not asked
+    late = dict(ev, at_s=4.5)  # a window of 3 s, [1.5, 4.5] s: the same
+    assert rc.event_recovery(late, [late], rec, ["s"], False, 3.0, None,
+                             lambda *a: np.array([[1.0], [0.0], [0.0]]), lo, hi,
+                             hi)["recoverable"] is True
+    # a fault inside the start-up is judged by the demand at the fault alone
+    early = dict(ev, at_s=0.5)
+    assert rc.event_recovery(early, [early], rec, ["s"], False, 3.0, None,
+                             lambda *a: np.array([[1.0], [0.0], [0.0]]), lo, hi,
+                             hi)["recoverable"] is False  # 0.15 > 0.1
+    rec_low = _one_axis_record(t, np.where(t <= 0.5 + 1e-9, math.degrees(0.05),
+                                           math.degrees(0.15)))
+    assert rc.event_recovery(early, [early], rec_low, ["s"], False, 3.0, None,
+                             lambda *a: np.array([[1.0], [0.0], [0.0]]), lo, hi,
+                             hi)["recoverable"] is True

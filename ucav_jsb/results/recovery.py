@@ -20,7 +20,8 @@ record):
   and its attitude was back within the band at the window's end;
 - ``recoverable``: whether the remaining surfaces could physically give what the healthy
   aircraft's control law asked for: every moment demand of the window before the fault (the
-  same length, ``assess_s``, or since the start; the trim and the manoeuvre), ``B u_law``
+  same length, ``assess_s``, but never the flight's first STARTUP_S: the trim and the
+  manoeuvre, not the start-up; only the demand at the fault for a fault inside it), ``B u_law``
   through the onboard model's B at the fault's flight condition, lies in the attainable
   moment set of the surfaces as the faults in force leave them (``ucav_jsb.control.
   attainable``'s test, ``demands_inside``; a physical limit, computed from the truth,
@@ -49,6 +50,10 @@ ATTITUDE_BAND_DEG = 5.0
 # no longer holds the weight, and twice the control law's +-30 deg pitch-command range is no
 # manoeuvre it flies.
 SURVIVAL_LIMITS = {"bank_deg": 90.0, "pitch_deg": 60.0}
+# The flight's first second is its start-up, not a demand of the flight condition: the law
+# takes up the trim's residual and the wind's onset (the level-flight command settles within
+# about half a second), so the recoverable test leaves it out.
+STARTUP_S = 1.0
 RECOVERY_KEYS = ("survived", "recoverable", "rms_attitude_error_deg", "peak_attitude_error_deg",
                  "altitude_lost_m", "recovery_time_s", "assessed_s")
 
@@ -225,7 +230,8 @@ def event_recovery(event: Mapping[str, Any], events: Sequence[Mapping[str, Any]]
         b = b_at(float(record["altitude_m"][i0]), float(record["airspeed_mps"][i0]),
                  math.radians(float(record["alpha_deg"][i0])),
                  math.radians(float(record["beta_deg"][i0])), pos)
-        window = (t >= at - assess_s - 1e-9) & (t <= at + 1e-9)
+        start = max(at - assess_s, min(STARTUP_S, at))
+        window = (t >= start - 1e-9) & (t <= at + 1e-9)
         demands = u_law[window] @ b.T
         b_left, lo, hi = remaining_surfaces(b, surfaces, faults_in_force(events, at),
                                             travel_lo, travel_hi, stop_rad, pos, u_law[i0])
@@ -244,6 +250,6 @@ def reallocation_time_s(event: Mapping[str, Any], reallocations: Sequence[Mappin
     return None
 
 
-__all__ = ["ATTITUDE_BAND_DEG", "SURVIVAL_LIMITS", "RECOVERY_KEYS", "assess",
+__all__ = ["ATTITUDE_BAND_DEG", "STARTUP_S", "SURVIVAL_LIMITS", "RECOVERY_KEYS", "assess",
            "attitude_error_deg", "demands_inside", "event_recovery", "faults_in_force",
            "reallocation_time_s", "remaining_surfaces"]
