@@ -33,8 +33,9 @@ import pytest
 from import_scan import imported_modules
 
 from ucav_jsb.aircraft import aircraft_root
-from ucav_jsb.control.effectiveness import (ROWS, ControlEffectiveness, EffectivenessError,
-                                            Program, controllability_of, evaluate)
+from ucav_jsb.control.effectiveness import (N_FLIGHT_INPUTS, ROWS, ControlEffectiveness,
+                                            EffectivenessError, Program, controllability_of,
+                                            evaluate, moment_terms, run_nodes)
 
 REPO = Path(__file__).resolve().parents[1]
 CONTROL_DIR = REPO / "ucav_jsb" / "control"
@@ -239,6 +240,46 @@ def test_the_kernel_takes_the_program_fields_in_their_order() -> None:
     # at() passes *program positionally: the kernel's first parameters are Program's fields
     params = list(inspect.signature(evaluate.py_func).parameters)
     assert params[:len(Program._fields)] == list(Program._fields)
+
+
+# Every input of the ucav's moment terms beyond q-bar, Mach, alpha, beta and the surfaces'
+# positions: the rate derivatives' rates and lengths, and alpha-dot.
+RATE_INPUTS = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+               "aero/bi2vel", "aero/ci2vel", "aero/alphadot-rad_sec")
+
+
+@pytest.mark.parametrize("manoeuvre_steps", [0, 1500])
+def test_moment_terms_sum_to_jsbsims_aero_moments(manoeuvre_steps: int) -> None:
+    """The public entry for the whole moment model (surface terms and the rest: stability,
+    damping, alpha-dot): every term of the ucav's moment axes, evaluated by ``run_nodes``
+    from the properties JSBSim reports at one step, sums per axis to JSBSim's own aero
+    moments of that step (the ucav's reference point is its CG: no force-axis part)."""
+    from ucav_jsb.aircraft import read_manifest
+
+    name = "ucav"
+    mt = moment_terms(aircraft_root() / name, RATE_INPUTS)
+    assert mt.n_slots == len(mt.surfaces) + len(RATE_INPUTS)
+    assert not any(mt.unknown)
+    # terms on no surface are there too, and each surface owns at least one
+    assert any(not d for d in mt.depends_on)
+    assert {j for d in mt.depends_on for j in d} >= set(range(len(mt.surfaces)))
+    af = flown(name, 3000.0, 180.0, manoeuvre_steps)
+    af.run()
+    manifest = read_manifest(aircraft_root() / name)
+    props = ["aero/qbar-psf", "velocities/mach", "aero/alpha-rad", "aero/beta-rad",
+             *(manifest.prop("position_rad", s) for s in mt.surfaces), *RATE_INPUTS]
+    inputs = np.array([af.fdm[p] for p in props])
+    assert len(inputs) == N_FLIGHT_INPUTS + mt.n_slots
+    n_nodes = len(mt.program.op)
+    val, grad = np.zeros(n_nodes), np.zeros((n_nodes, mt.n_slots))
+    run_nodes(*mt.program[:13], inputs, mt.n_slots, val, grad)
+    moments = np.zeros(3)
+    np.add.at(moments, mt.program.term_axis, val[mt.program.term_root])
+    want = np.array([af.get(k) for k in MOMENT_KEYS])
+    # trimmed, the terms balance: the sum is checked against the terms' own size
+    scale = np.max(np.abs(val[mt.program.term_root]))
+    assert scale > 1e3
+    np.testing.assert_allclose(moments, want, rtol=0, atol=1e-12 * scale)
 
 
 # ------------------------------------------------------------------------------------------

@@ -56,6 +56,13 @@ commanded positions so a table's slope is the one the surface sits on. ``qbar_pa
 ``controllability(...)`` (or ``controllability_of(b, ...)`` for a B the diagnosis has
 changed) says which surfaces move which axis and the rank, and its ``check()`` raises
 ``EffectivenessError`` naming the XML and the axis nothing moves.
+
+For other onboard users of the same model (the motion detector's moment equation), the parse
+and the interpreter are public: ``moment_terms(aircraft_dir, extra_inputs)`` gives every term
+of the moment axes, surface or not, as a ``Program`` with each term's axis, name, the input
+slots it depends on and anything it uses that the interpreter lacks, and ``run_nodes`` is the
+compiled interpreter a kernel inlines; ``design_masses``, ``design_cg_in`` and
+``location_in`` read the mass balance the design CG comes from.
 """
 
 from __future__ import annotations
@@ -185,11 +192,16 @@ def _segment(keys, start, count, x):
 
 
 @njit(**_JIT, inline="always")
-def _run_nodes(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_start,
-               n_cols, data_start, keys, table_data, inputs, n_surfaces, val, grad):
-    """Every node's value ``val`` and gradient over the surfaces ``grad`` (rows: nodes), in
-    the program's order (children before parents), from ``inputs`` (the flight inputs, then
-    the surface positions)."""
+def run_nodes(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_start,
+              n_cols, data_start, keys, table_data, inputs, n_surfaces, val, grad):
+    """Every node's value ``val`` (nodes) and gradient ``grad`` (nodes x n_surfaces) over the
+    input slots after the flight inputs, in the program's order (children before parents),
+    from ``inputs`` (N_FLIGHT_INPUTS flight inputs, then ``n_surfaces`` slots: the surface
+    positions and any further inputs of ``moment_terms``).
+
+    The public entry to the compiled interpreter, for a kernel that evaluates a ``Program``
+    inside its own loop (``inline="always"``: it compiles into its caller). The first
+    thirteen arguments are the ``Program``'s fields in its order, up to ``table_data``."""
     n_nodes = op.shape[0]
     for k in range(n_nodes):
         o = op[k]
@@ -360,7 +372,7 @@ def evaluate(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_
     inputs[IN_BETA_RAD] = beta_rad
     for j in range(n_surfaces):
         inputs[N_FLIGHT_INPUTS + j] = positions_rad[j]
-    _run_nodes(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_start,
+    run_nodes(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_start,
                n_cols, data_start, keys, table_data, inputs, n_surfaces, val, grad)
     _sum_about_cg(term_root, term_axis, val, grad, n_surfaces, alpha_rad, beta_rad, arm_ft,
                   nm_per_ftlbf, sums, sums_grad, moment_nm, b_nm)
@@ -399,8 +411,14 @@ def _number(elem: ET.Element | None, per_unit: Mapping[str, float], default_unit
     return float(elem.text) * per_unit[unit]
 
 
-def _location_in(elem: ET.Element, what: str) -> np.ndarray:
-    """A <location> in inches (structural frame)."""
+def location_in(elem: ET.Element, what: str) -> np.ndarray:
+    """A JSBSim ``<location>`` (x, y, z; ``unit`` IN by default, or FT, M, CM, MM) in inches,
+    structural frame (x aft, y right, z up).
+
+    Raises
+    ------
+    EffectivenessError
+        The unit is not known (``what`` names the element)."""
     unit = (elem.get("unit") or "IN").upper()
     if unit not in _FT_PER:
         raise EffectivenessError(f"{what}: unit {unit!r} not known")
@@ -430,29 +448,46 @@ def _metrics(root: ET.Element, xml: Path) -> dict[str, float]:
             "metrics/vbarh-norm": sh * lh / (sw * cbar), "metrics/vbarv-norm": sv * lv / (sw * bw)}
 
 
+def design_masses(root: ET.Element, xml: Path) -> list[tuple[float, np.ndarray]]:
+    """What makes the design CG: (weight in lb, ``location_in`` in inches, structural frame)
+    of the empty aircraft at its ``<mass_balance>`` CG, then of each point mass and of each
+    tank's initial contents, in the XML's order.
+
+    Raises
+    ------
+    EffectivenessError
+        No ``<location name="CG">`` in ``<mass_balance>``, or a weight or location is missing
+        or in an unknown unit."""
+    mb = root.find("mass_balance")
+    cg_elem = None if mb is None else mb.find("location[@name='CG']")
+    if cg_elem is None:
+        raise EffectivenessError(f"{xml}: no <location name=\"CG\"> in <mass_balance>")
+    masses = [(_number(mb.find("emptywt"), _LB_PER, "LBS", f"{xml}: emptywt"),
+               location_in(cg_elem, f"{xml}: CG"))]
+    for pm in mb.findall("pointmass"):
+        masses.append((_number(pm.find("weight"), _LB_PER, "LBS", f"{xml}: pointmass"),
+                       location_in(pm.find("location"), f"{xml}: pointmass")))
+    for tank in root.findall("propulsion/tank"):
+        if tank.find("contents") is not None and tank.find("location") is not None:
+            masses.append((_number(tank.find("contents"), _LB_PER, "LBS", f"{xml}: tank"),
+                           location_in(tank.find("location"), f"{xml}: tank")))
+    return masses
+
+
+def design_cg_in(root: ET.Element, xml: Path) -> np.ndarray:
+    """The design CG (inches, structural frame): ``design_masses`` weighted."""
+    masses = design_masses(root, xml)
+    return sum(w * r for w, r in masses) / sum(w for w, _ in masses)
+
+
 def design_arm_ft(root: ET.Element, xml: Path) -> np.ndarray:
     """The aerodynamic reference point relative to the design CG, in body axes (ft): the CG of
     the empty weight, the tanks' initial contents and the point masses the XML declares."""
     where = {e.get("name"): e for e in root.findall("metrics/location")}
     if "AERORP" not in where:
         raise EffectivenessError(f"{xml}: no <location name=\"AERORP\"> in <metrics>")
-    rp = _location_in(where["AERORP"], f"{xml}: AERORP")
-    mb = root.find("mass_balance")
-    cg_elem = None if mb is None else mb.find("location[@name='CG']")
-    if cg_elem is None:
-        raise EffectivenessError(f"{xml}: no <location name=\"CG\"> in <mass_balance>")
-    masses = [(_number(mb.find("emptywt"), _LB_PER, "LBS", f"{xml}: emptywt"),
-               _location_in(cg_elem, f"{xml}: CG"))]
-    for pm in mb.findall("pointmass"):
-        masses.append((_number(pm.find("weight"), _LB_PER, "LBS", f"{xml}: pointmass"),
-                       _location_in(pm.find("location"), f"{xml}: pointmass")))
-    for tank in root.findall("propulsion/tank"):
-        if tank.find("contents") is not None and tank.find("location") is not None:
-            masses.append((_number(tank.find("contents"), _LB_PER, "LBS", f"{xml}: tank"),
-                           _location_in(tank.find("location"), f"{xml}: tank")))
-    total = sum(w for w, _ in masses)
-    cg = sum(w * r for w, r in masses) / total
-    d = (rp - cg) / 12.0
+    rp = location_in(where["AERORP"], f"{xml}: AERORP")
+    d = (rp - design_cg_in(root, xml)) / 12.0
     # structural (x aft, y right, z up) to body (x forward, y right, z down)
     return np.array([-d[0], d[1], -d[2]])
 
@@ -665,6 +700,93 @@ def _flatten(terms: list[tuple[_Node, int]], n_surfaces: int) -> Program:
         term_axis=ints([axis for _, axis in terms]))
 
 
+def _read_aircraft(aircraft_dir: str | Path):
+    """The manifest, the XML's path and its parsed root of ``aircraft_dir``."""
+    aircraft_dir = Path(aircraft_dir)
+    manifest = read_manifest(aircraft_dir)
+    xml = aircraft_dir / f"{aircraft_dir.name}.xml"
+    try:
+        root = ET.parse(xml).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise AircraftError(f"{xml}: {exc}") from exc
+    return manifest, xml, root
+
+
+@dataclass(frozen=True, eq=False)  # it holds arrays: no elementwise ==
+class MomentTerms:
+    """Every ``<function>`` of the XML's ROLL, PITCH and YAW axes, whichever surfaces it
+    depends on (none, for static stability and damping), as one ``Program`` over what the
+    flight computer knows (``moment_terms``).
+
+    Term t (``program.term_root[t]``, ``program.term_axis[t]`` in AX_ROLL .. AX_YAW) is the
+    function ``names[t]`` of that axis, in ft lbf about the aerodynamic reference point;
+    ``depends_on[t]`` are the input slots after the flight inputs it depends on (surface j is
+    slot j; ``extra_inputs[e]`` is slot n + e) and ``unknown[t]`` what it uses that the
+    interpreter does not evaluate (a term with any is NaN: refuse the aircraft). Inputs:
+    ``inputs[:N_FLIGHT_INPUTS]`` (IN_QBAR_PSF .. IN_BETA_RAD), then ``n_slots`` slots
+    (surface positions in rad, then the extra inputs in their properties' own units);
+    ``run_nodes(*program[:13], inputs, n_slots, val, grad)`` evaluates every node and its
+    gradient over those slots. ``metrics`` are the XML's ``<metrics>`` (``metrics/...``
+    names, feet); ``root`` and ``xml`` the parsed file."""
+
+    xml: Path
+    root: ET.Element
+    surfaces: tuple[str, ...]
+    extra_inputs: tuple[str, ...]
+    program: Program
+    names: tuple[str, ...]
+    depends_on: tuple[frozenset[int], ...]
+    unknown: tuple[frozenset[str], ...]
+    metrics: dict[str, float]
+
+    @property
+    def n_slots(self) -> int:
+        """Input slots after the flight inputs: the surfaces', then ``extra_inputs``."""
+        return len(self.surfaces) + len(self.extra_inputs)
+
+
+def moment_terms(aircraft_dir: str | Path, extra_inputs: tuple[str, ...] = ()) -> MomentTerms:
+    """The moment axes' terms of ``aircraft_dir``'s XML, each surface with effectiveness 1 (the
+    design surface), as the interpreter evaluates them: q-bar, Mach, alpha, beta, the
+    metrics, the surfaces' positions, the XML's named functions and pure gains, and the
+    properties ``extra_inputs`` (e.g. ``velocities/p-rad_sec``, ``aero/bi2vel``), each given
+    an input slot after the surfaces'. The force axes are not included: the moments are about
+    the aerodynamic reference point (``design_arm_ft`` says how far that is from the CG).
+
+    Raises
+    ------
+    AircraftError
+        The manifest is malformed, or the XML missing or unreadable.
+    EffectivenessError
+        No ``<aerodynamics>`` or ``<metrics>``, or a malformed number or table in a term. A
+        term that uses what the interpreter does not know is not an error here: its
+        ``unknown`` names it.
+    """
+    manifest, xml, root = _read_aircraft(aircraft_dir)
+    surfaces = manifest.surfaces
+    n = len(surfaces)
+    extra = tuple(extra_inputs)
+    slots = {manifest.prop("position_rad", s): j for j, s in enumerate(surfaces)}
+    slots.update({p: n + j for j, p in enumerate(extra)})
+    metrics = _metrics(root, xml)
+    parser = _Parser(xml, root, surfaces, slots, set(manifest.props("effectiveness")), metrics)
+    aero = root.find("aerodynamics")
+    if aero is None:
+        raise EffectivenessError(f"{xml}: no <aerodynamics>")
+    terms: list[tuple[_Node, int]] = []
+    names: list[str] = []
+    for axis in aero.findall("axis"):
+        axis_name = (axis.get("name") or "").upper()
+        if axis_name not in MOMENT_AXES:
+            continue
+        for f in axis.findall("function"):
+            terms.append((parser.function(f), MOMENT_AXES[axis_name]))
+            names.append(f.get("name", "(unnamed)"))
+    return MomentTerms(xml, root, surfaces, extra, _flatten(terms, n + len(extra)),
+                       tuple(names), tuple(node.surfaces for node, _ in terms),
+                       tuple(node.unknown for node, _ in terms), metrics)
+
+
 # the axis of a moment, as the rows of B
 ROWS = ("roll", "pitch", "yaw")
 
@@ -784,13 +906,7 @@ class ControlEffectiveness:
             that no term depends on is not an error here: its column of B is zero, and
             ``terms`` shows it with no functions.
         """
-        aircraft_dir = Path(aircraft_dir)
-        manifest = read_manifest(aircraft_dir)
-        xml = aircraft_dir / f"{aircraft_dir.name}.xml"
-        try:
-            root = ET.parse(xml).getroot()
-        except (OSError, ET.ParseError) as exc:
-            raise AircraftError(f"{xml}: {exc}") from exc
+        manifest, xml, root = _read_aircraft(aircraft_dir)
         surfaces = manifest.surfaces
         parser = _Parser(xml, root, surfaces,
                          {manifest.prop("position_rad", s): j for j, s in enumerate(surfaces)},

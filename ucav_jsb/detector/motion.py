@@ -100,11 +100,12 @@ so its figures here are those of a perfect aerodynamic model. A surface it canno
 from another (left and right ailerons deflected antisymmetrically) it reports unobservable.
 
 The model's sources: the moment terms from the aircraft XML's ``<aerodynamics>`` through the
-control side's interpreter (``ucav_jsb.control.effectiveness``, evaluated over what the flight
-computer knows, with the body rates, ``aero/bi2vel``, ``aero/ci2vel`` and
-``aero/alphadot-rad_sec`` added as inputs); the inertia from the XML's ``<mass_balance>``
-(JSBSim's sign convention for the products of inertia, ``FGMassBalance::Load``), the point
-masses and the tanks' initial contents added about the design CG. An aircraft whose
+control side's interpreter (``ucav_jsb.control.effectiveness.moment_terms`` and its compiled
+``run_nodes``, evaluated over what the flight computer knows, with the body rates,
+``aero/bi2vel``, ``aero/ci2vel`` and ``aero/alphadot-rad_sec`` added as inputs); the inertia
+from the XML's ``<mass_balance>`` (JSBSim's sign convention for the products of inertia,
+``FGMassBalance::Load``), the point masses and the tanks' initial contents added about the
+design CG (``design_masses``). An aircraft whose
 aerodynamic reference point is off the design CG, or whose thrust line misses it, is refused.
 """
 
@@ -120,7 +121,7 @@ from numba import njit
 
 from ucav_jsb.faults import FAULT_CODE
 
-from ..aircraft import AircraftError, read_manifest
+from ..aircraft import AircraftError
 from ..control import effectiveness as eff
 from ..units import FT_TO_M, FTLBF_TO_NM, PSF_TO_PA, SLUGFT2_TO_KGM2
 from . import bundles
@@ -201,66 +202,46 @@ class MotionModel:
             evaluate or depends on two surfaces (named), or the aircraft's aerodynamic
             reference point or thrust line is off its design CG.
         """
-        aircraft_dir = Path(aircraft_dir)
-        manifest = read_manifest(aircraft_dir)
-        xml = aircraft_dir / f"{aircraft_dir.name}.xml"
-        try:
-            root = ET.parse(xml).getroot()
-        except (OSError, ET.ParseError) as exc:
-            raise AircraftError(f"{xml}: {exc}") from exc
-        surfaces = manifest.surfaces
+        mt = eff.moment_terms(aircraft_dir, EXTRA_INPUTS)
+        xml, root, surfaces = mt.xml, mt.root, mt.surfaces
         n = len(surfaces)
-        slots = {manifest.prop("position_rad", s): j for j, s in enumerate(surfaces)}
-        slots.update({p: n + j for j, p in enumerate(EXTRA_INPUTS)})
-        metrics = eff._metrics(root, xml)
-        parser = eff._Parser(xml, root, surfaces, slots, set(manifest.props("effectiveness")),
-                             metrics)
-        aero = root.find("aerodynamics")
-        if aero is None:
-            raise AircraftError(f"{xml}: no <aerodynamics>")
         if np.any(np.abs(eff.design_arm_ft(root, xml)) > 1e-9):
             raise AircraftError(f"{xml}: the aerodynamic reference point is off the design CG; "
                                 "the motion method's moment model takes the moments at the CG")
         _check_thrust_line(root, xml)
-        terms, owner = [], []
+        owner = []
         named: dict[str, list[str]] = {s: [] for s in (*surfaces, "rest")}
         problems = []
-        for axis in aero.findall("axis"):
-            axis_name = (axis.get("name") or "").upper()
-            if axis_name not in eff.MOMENT_AXES:
-                continue
-            for f in axis.findall("function"):
-                node = parser.function(f)
-                fname = f.get("name", "(unnamed)")
-                mine = sorted(j for j in node.surfaces if j < n)
-                if node.unknown:
-                    problems.append(f"{xml}: {fname} ({axis_name}) uses "
-                                    f"{', '.join(sorted(node.unknown))}, which the motion "
-                                    "method's onboard model does not evaluate")
-                elif len(mine) > 1:
-                    problems.append(f"{xml}: {fname} ({axis_name}) depends on "
-                                    f"{', '.join(surfaces[j] for j in mine)} together; the "
-                                    "motion method needs each term to belong to one surface")
-                else:
-                    terms.append((node, eff.MOMENT_AXES[axis_name]))
-                    owner.append(mine[0] if mine else -1)
-                    named[surfaces[mine[0]] if mine else "rest"].append(fname)
+        for fname, axis, slots, unknown in zip(mt.names, mt.program.term_axis, mt.depends_on,
+                                               mt.unknown):
+            axis_name = ("ROLL", "PITCH", "YAW")[axis]
+            mine = sorted(j for j in slots if j < n)
+            if unknown:
+                problems.append(f"{xml}: {fname} ({axis_name}) uses "
+                                f"{', '.join(sorted(unknown))}, which the motion "
+                                "method's onboard model does not evaluate")
+            elif len(mine) > 1:
+                problems.append(f"{xml}: {fname} ({axis_name}) depends on "
+                                f"{', '.join(surfaces[j] for j in mine)} together; the "
+                                "motion method needs each term to belong to one surface")
+            else:
+                owner.append(mine[0] if mine else -1)
+                named[surfaces[mine[0]] if mine else "rest"].append(fname)
         if problems:
             raise AircraftError("\n".join(problems))
-        program = eff._flatten(terms, n + len(EXTRA_INPUTS))
-        return cls(surfaces, program, np.asarray(owner, dtype=np.int64),
-                   design_inertia_kgm2(root, xml), metrics["metrics/bw-ft"],
-                   metrics["metrics/cbarw-ft"], {k: tuple(v) for k, v in named.items()})
+        return cls(surfaces, mt.program, np.asarray(owner, dtype=np.int64),
+                   design_inertia_kgm2(root, xml), mt.metrics["metrics/bw-ft"],
+                   mt.metrics["metrics/cbarw-ft"], {k: tuple(v) for k, v in named.items()})
 
 
 def _check_thrust_line(root: ET.Element, xml: Path) -> None:
     """Refuse a thruster whose thrust makes a moment about the design CG (the motion model
     has no propulsion term): off the CG's y and z, or turned in pitch or yaw."""
-    cg = _design_cg_in(root, xml)
+    cg = eff.design_cg_in(root, xml)
     for th in root.iter("thruster"):
         loc = th.find("location")
         if loc is not None:
-            r = eff._location_in(loc, f"{xml}: thruster")
+            r = eff.location_in(loc, f"{xml}: thruster")
             if abs(r[1] - cg[1]) > 1e-6 or abs(r[2] - cg[2]) > 1e-6:
                 raise AircraftError(f"{xml}: a thruster's line misses the design CG; the motion "
                                     "method's moment model has no thrust moment")
@@ -269,30 +250,6 @@ def _check_thrust_line(root: ET.Element, xml: Path) -> None:
                                       for a in ("pitch", "yaw")):
             raise AircraftError(f"{xml}: a thruster is turned in pitch or yaw; the motion "
                                 "method's moment model has no thrust moment")
-
-
-def _point_masses(root: ET.Element, xml: Path) -> list[tuple[float, np.ndarray]]:
-    """(weight in lb, location in inches, structural axes) of the empty aircraft at its CG,
-    the point masses and the tanks' initial contents, as ``design_arm_ft`` weighs them."""
-    mb = root.find("mass_balance")
-    cg_elem = None if mb is None else mb.find("location[@name='CG']")
-    if cg_elem is None:
-        raise AircraftError(f"{xml}: no <location name=\"CG\"> in <mass_balance>")
-    out = [(eff._number(mb.find("emptywt"), eff._LB_PER, "LBS", f"{xml}: emptywt"),
-            eff._location_in(cg_elem, f"{xml}: CG"))]
-    for pm in mb.findall("pointmass"):
-        out.append((eff._number(pm.find("weight"), eff._LB_PER, "LBS", f"{xml}: pointmass"),
-                    eff._location_in(pm.find("location"), f"{xml}: pointmass")))
-    for tank in root.findall("propulsion/tank"):
-        if tank.find("contents") is not None and tank.find("location") is not None:
-            out.append((eff._number(tank.find("contents"), eff._LB_PER, "LBS", f"{xml}: tank"),
-                        eff._location_in(tank.find("location"), f"{xml}: tank")))
-    return out
-
-
-def _design_cg_in(root: ET.Element, xml: Path) -> np.ndarray:
-    masses = _point_masses(root, xml)
-    return sum(w * r for w, r in masses) / sum(w for w, _ in masses)
 
 
 def design_inertia_kgm2(root: ET.Element, xml: Path) -> np.ndarray:
@@ -317,8 +274,8 @@ def design_inertia_kgm2(root: ET.Element, xml: Path) -> np.ndarray:
     ixx, iyy, izz = inertia("ixx"), inertia("iyy"), inertia("izz")
     ixy, ixz, iyz = inertia("ixy"), inertia("ixz"), inertia("iyz")
     j = np.array([[ixx, -ixy, ixz], [-ixy, iyy, -iyz], [ixz, -iyz, izz]])
-    masses = _point_masses(root, xml)
-    cg = sum(w * r for w, r in masses) / sum(w for w, _ in masses)
+    masses = eff.design_masses(root, xml)
+    cg = eff.design_cg_in(root, xml)
     lb_to_kg = 0.45359237
     for w, r in masses[1:]:
         # inches, structural (x aft, y right, z up) to metres, body (x forward, z down)
@@ -370,10 +327,10 @@ def _moments(prog_i, const, keys, data, inputs, n_in, val, grad, mom, slope, n_s
     """Every moment term evaluated (ft lbf) and summed by axis into ``mom`` (3 x (n + 1)):
     column i surface i's, column n M_rest; ``slope`` (3 x n) each surface's moment's
     derivative over its deflection (ft lbf/rad)."""
-    eff._run_nodes(prog_i[I_OP], const, prog_i[I_ARG], prog_i[I_KID_START],
-                   prog_i[I_KID_COUNT], prog_i[I_KIDS], prog_i[I_ROW_START],
-                   prog_i[I_N_ROWS], prog_i[I_COL_START], prog_i[I_N_COLS],
-                   prog_i[I_DATA_START], keys, data, inputs, n_in, val, grad)
+    eff.run_nodes(prog_i[I_OP], const, prog_i[I_ARG], prog_i[I_KID_START],
+                  prog_i[I_KID_COUNT], prog_i[I_KIDS], prog_i[I_ROW_START],
+                  prog_i[I_N_ROWS], prog_i[I_COL_START], prog_i[I_N_COLS],
+                  prog_i[I_DATA_START], keys, data, inputs, n_in, val, grad)
     mom[:, :] = 0.0
     slope[:, :] = 0.0
     roots, axes, owner = prog_i[I_TERM_ROOT], prog_i[I_TERM_AXIS], prog_i[I_TERM_SURF]
