@@ -26,8 +26,10 @@ touched):
 6. runs the check and prints its problems, the aerodynamic functions that read each
    surface's position (each must be multiplied by its effectiveness) and the steps left.
 
-The control law (the ``ap/*`` properties of the contract) and the actuators file (sized by
-``scripts/size_actuators.py`` once the hinge tables hold numbers) are not written here.
+The actuators file (sized by ``scripts/size_actuators.py`` once the hinge tables hold numbers)
+is not written here. No control law is needed: ``control: {law: generic}`` flies the aircraft
+with one designed from its own trim and linearisation (an ``ap/*`` law of its own is optional,
+for ``control.law: aircraft``).
 Exit 0 when the import ran (the check is expected to report what is left), 2 on bad input.
 """
 
@@ -367,8 +369,10 @@ def report_check(dst: Path, surfaces: list[Surface]) -> list[str]:
         if readers[s.name]:
             lines.append(f"  2. multiply each aerodynamic function of {s.name} by "
                          f"{s.prop('effectiveness')}: {', '.join(readers[s.name])}")
-    lines += ["  3. the control law: the ap/* properties of the contract, its demands feeding "
-              "the commands (the ucav's autopilot channel is a complete example)",
+    lines += ["  3. the control law: none to write when the aircraft is flown with control: "
+              "{law: generic} (designed from its trim and linearisation); to fly its own "
+              "instead (control.law aircraft), the ap/* properties of the contract, its "
+              "demands feeding the commands (the ucav's autopilot channel is an example)",
               f"  4. size the servos: python scripts/size_actuators.py --aircraft {dst}",
               f"  5. ucav-jsb check-aircraft {dst}, until it says ok"]
     return lines

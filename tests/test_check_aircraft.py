@@ -457,7 +457,8 @@ def test_import_names_what_is_left_to_do(imported_a4) -> None:
     assert "fcs/right-aileron-pos-rad: written by the flight control but not read by the " \
            "aerodynamics" in out
     assert f"{d / 'actuators.yaml'}: cannot read the actuators file" in out
-    assert "the control law's properties ap/engage, " in out
+    assert "the model has no control law of its own (none of ap/engage, " in out
+    assert "fly it with control: {law: generic}" in out
     assert "multiply each aerodynamic function of elevator by damage/elevator-effectiveness: " \
            "aero/coefficient/CLde, aero/coefficient/CDde, aero/coefficient/Cmde" in out
     assert "did you mean" not in out  # the A-4's -norm pilot inputs are no command

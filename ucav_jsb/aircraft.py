@@ -67,6 +67,16 @@ OPTIONAL_PROPERTY_KEYS: dict[str, str] = {
 OPTIONAL_KEY_FAULTS: dict[str, tuple[str, ...]] = {
     "hinge_damping_ftlbf_s": ("floating",),
 }
+# The aircraft's own control law (control.law: aircraft): its engage switch and setpoints,
+# by the airframe's property keys (ucav_jsb.sim.airframe.PROPS holds them).
+LAW_PROPERTIES: dict[str, str] = {
+    "ap_engage": "ap/engage",
+    "pitch_cmd_rad": "ap/pitch-cmd-rad",
+    "roll_cmd_rad": "ap/roll-cmd-rad",
+    "heading_cmd_rad": "ap/heading-cmd-rad",
+    "heading_hold": "ap/heading-hold",
+    "vt_cmd_fps": "ap/vt-cmd-fps",
+}
 AXES = ("pitch", "roll", "yaw", "pitch_roll")
 HINGE_FLOWS = ("alpha", "beta")
 

@@ -25,6 +25,7 @@ from ucav_jsb.fields import Real, StrictModel, _Range
 
 from .problems import Problem
 
+LAWS: tuple[str, ...] = ("aircraft", "generic")
 ALLOCATIONS: tuple[str, ...] = ("mixer", "wls")
 RECONFIGURE_MODES: tuple[str, ...] = ("none", "detector", "detector_raw", "truth")
 DEFAULT_ASSESS_S = 10.0
@@ -34,6 +35,14 @@ class ControlSpec(StrictModel):
     """The flight computer's command path: the control law's demands through the aircraft's
     mixer, or through a control allocator that can follow the diagnosis."""
 
+    law: Literal[LAWS] = Field(  # type: ignore[valid-type]
+        "aircraft", description="The flight-control law. aircraft: the aircraft XML's own "
+        "(its ap/* autopilot channel and mixer). generic: attitude (pitch, bank, heading "
+        "through bank, sideslip and yaw-rate damping) and speed hold designed at the start "
+        "of the flight from the aircraft's own JSBSim trim and linearisation (an LQR per "
+        "axis, gain-scheduled on q-bar), its moment demands allocated over the surfaces by "
+        "weighted least squares and its throttle from the speed loop; an aircraft flown "
+        "with it needs no ap/* law (ucav_jsb.control.law).")
     allocation: Literal[ALLOCATIONS] = Field(  # type: ignore[valid-type]
         "mixer", description="mixer: the aircraft's own surface mixing (its XML's mixer "
         "channel), as it is. wls: the moment that mixing would give the healthy aircraft "
@@ -72,9 +81,16 @@ def check_control(data: Mapping[str, Any], bad: set[str], aircraft_dir: Path | N
     from .scenario import _number  # the scenario's reading of a raw number
 
     block = data.get("control")
-    if not isinstance(block, Mapping) or "control" in bad:
+    if not isinstance(block, Mapping):
+        block = {}
+    if "control" in bad:
         return []
     problems: list[Problem] = []
+    law = block.get("law", "aircraft")
+    if "control.law" not in bad and aircraft_dir is not None and law in LAWS:
+        message = law_problem(str(aircraft_dir), law)
+        if message:
+            problems.append(Problem("control.law", message))
     allocation = block.get("allocation", "mixer")
     mode = block.get("reconfigure", "none")
     mode_ok = "control.reconfigure" not in bad and mode in RECONFIGURE_MODES
@@ -94,7 +110,8 @@ def check_control(data: Mapping[str, Any], bad: set[str], aircraft_dir: Path | N
         problems.append(Problem("control.reconfigure",
                                 f"{mode!r} needs allocation: wls (the mixer is fixed in the "
                                 "aircraft's XML and cannot follow a diagnosis)"))
-    if allocation == "wls" and "control.allocation" not in bad and aircraft_dir is not None:
+    needs_b = (allocation == "wls" and "control.allocation" not in bad) or law == "generic"
+    if needs_b and aircraft_dir is not None:
         initial = data.get("initial")
         h = v = None
         if isinstance(initial, Mapping) and not any(k.startswith("initial") for k in bad):
@@ -102,8 +119,38 @@ def check_control(data: Mapping[str, Any], bad: set[str], aircraft_dir: Path | N
         if h is not None and v is not None:
             message = singular_axis_problem(str(aircraft_dir), h, v)
             if message:
-                problems.append(Problem("control.allocation", message))
+                key = ("control.allocation" if allocation == "wls"
+                       and "control.allocation" not in bad else "control.law")
+                if key == "control.law":
+                    message = message.replace("wls cannot allocate",
+                                              "the generic law cannot allocate")
+                problems.append(Problem(key, message))
     return problems
+
+
+@lru_cache(maxsize=64)
+def law_problem(aircraft_dir: str, law: str) -> str | None:
+    """Why ``law`` cannot fly this aircraft (None when it can): ``aircraft`` needs the XML's
+    own law, every property of ``ucav_jsb.aircraft.LAW_PROPERTIES`` defined in the model (a
+    <property> declaration or a component's name); ``generic`` needs the onboard model's
+    control effectiveness (checked with the initial state)."""
+    from ucav_jsb.aircraft import LAW_PROPERTIES, AircraftError, fcs_components
+
+    if law != "aircraft":
+        return None
+    d = Path(aircraft_dir)
+    xml = d / f"{d.name}.xml"
+    try:
+        text = xml.read_text()
+        comps = fcs_components(d)
+    except (OSError, AircraftError):
+        return None  # the aircraft's own problem, reported with its key
+    missing = [p for p in LAW_PROPERTIES.values()
+               if p not in comps and f">{p}</property>" not in text]
+    if not missing:
+        return None
+    return (f"'aircraft' flies the aircraft's own law, but {xml} has none "
+            f"({', '.join(missing)} not defined): fly it with control: {{law: generic}}")
 
 
 @lru_cache(maxsize=64)
@@ -127,5 +174,5 @@ def singular_axis_problem(aircraft_dir: str, altitude_m: float, airspeed_mps: fl
     return None if problem is None else f"wls cannot allocate at the initial state: {problem}"
 
 
-__all__ = ["ALLOCATIONS", "RECONFIGURE_MODES", "ControlSpec", "check_control",
-           "singular_axis_problem"]
+__all__ = ["LAWS", "law_problem", "ALLOCATIONS", "RECONFIGURE_MODES", "ControlSpec",
+           "check_control", "singular_axis_problem"]

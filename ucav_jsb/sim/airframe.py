@@ -18,7 +18,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from ucav_jsb.aircraft import PROPERTY_KEYS, AircraftError, Manifest, read_manifest
+from ucav_jsb.aircraft import (LAW_PROPERTIES, PROPERTY_KEYS, AircraftError, Manifest,
+                               read_manifest)
 from ucav_jsb.units import (FT_TO_M, FTLBF_TO_NM, KTS_TO_MPS, LBF_TO_N, M_TO_FT,
                             NM_TO_FTLBF, PSF_TO_PA, RAD_TO_DEG, RANKINE_TO_K,
                             SLUGFT3_TO_KGM3)
@@ -67,14 +68,16 @@ PROPS = {
     "pitch_moment_ftlbf": "moments/m-aero-lbsft",
     "yaw_moment_ftlbf": "moments/n-aero-lbsft",
     # autopilot inputs
-    "ap_engage": "ap/engage",
-    "pitch_cmd_rad": "ap/pitch-cmd-rad",
-    "roll_cmd_rad": "ap/roll-cmd-rad",
-    "heading_cmd_rad": "ap/heading-cmd-rad",
-    "heading_hold": "ap/heading-hold",
-    "vt_cmd_fps": "ap/vt-cmd-fps",
+    **LAW_PROPERTIES,
     "actuators_external": "actuators/external",
+    # the pilot's throttle, which JSBSim's trim sets; the generic law's speed hold writes it
+    "throttle_cmd": "fcs/throttle-cmd-norm",
 }
+# The aircraft's own control law (control.law: aircraft): its engage switch and setpoints.
+# Under control.law: generic an aircraft need not have them; those it lacks are held in
+# Python (LocalNode), so setpoints are written and read the same way.
+LAW_PROPS = tuple(LAW_PROPERTIES)
+LAWS = ("aircraft", "generic")
 # Written through fdm[...] (setup only, not per step): initial conditions, commands to JSBSim,
 # and properties JSBSim creates late (turbulence).
 SETUP_PROPS = {
@@ -226,10 +229,31 @@ class TrimResult:
         return out
 
 
-class Airframe:
-    """One FGFDMExec flying one aircraft folder at a fixed step."""
+class LocalNode:
+    """A property the model does not have, held in Python with a property node's two calls."""
 
-    def __init__(self, aircraft_dir: Path, dt_s: float = 0.001, check: bool = True):
+    def __init__(self, value: float = 0.0):
+        self.value = float(value)
+
+    def get_double_value(self) -> float:
+        return self.value
+
+    def set_double_value(self, value: float) -> None:
+        self.value = float(value)
+
+
+class Airframe:
+    """One FGFDMExec flying one aircraft folder at a fixed step.
+
+    ``law`` is ``control.law``: ``aircraft`` needs the model's own law (LAW_PROPS, engaged
+    after the trim); ``generic`` leaves it disengaged, and the law's properties the model
+    lacks are held in Python."""
+
+    def __init__(self, aircraft_dir: Path, dt_s: float = 0.001, check: bool = True,
+                 law: str = "aircraft"):
+        if law not in LAWS:
+            raise AirframeError(f"control.law: unknown law {law!r} (one of {', '.join(LAWS)})")
+        self.law = law
         aircraft_dir = Path(aircraft_dir).resolve()
         if check:
             check_model(aircraft_dir)
@@ -252,6 +276,12 @@ class Airframe:
         self.fdm = fdm
         pm = fdm.get_property_manager()
         self._node = {k: pm.get_node(v, False) for k, v in PROPS.items()}
+        # the aircraft's own law, when it has one (control.law generic may fly without)
+        self.has_law = all(self._node[k] is not None for k in LAW_PROPS)
+        if law == "generic":
+            for k in LAW_PROPS:
+                if self._node[k] is None:
+                    self._node[k] = LocalNode(1.0 if k == "heading_hold" else 0.0)
         missing = [PROPS[k] for k, n in self._node.items() if n is None]
         man = self.manifest
         self._surf = {kind: [pm.get_node(p, False) for p in man.props(kind)]
@@ -279,7 +309,8 @@ class Airframe:
     def trim(self, altitude_m: float, airspeed_mps: float, heading_deg: float = 0.0
              ) -> TrimResult:
         """Level-flight trim (JSBSim full trim) at the given true airspeed; the autopilot is
-        disengaged while trimming and engaged afterwards, holding the trimmed state."""
+        disengaged while trimming and, under the aircraft's own law, engaged afterwards,
+        holding the trimmed state."""
         fdm = self.fdm
         sp = SETUP_PROPS
         fdm[sp["ic_altitude_ft"]] = altitude_m * M_TO_FT
@@ -292,8 +323,9 @@ class Airframe:
         self.set("actuators_external", 0.0)
         # A re-trim must not inherit the autopilot's last outputs or integrators (the gated
         # channel keeps them while disengaged), nor the fuel already burnt.
-        for p in AP_OUTPUTS:
-            fdm[p] = 0.0
+        if self.has_law:
+            for p in AP_OUTPUTS:
+                fdm[p] = 0.0
         if self._flown:
             fdm.reset_to_initial_conditions(0)
         elif not fdm.run_ic():
@@ -326,7 +358,7 @@ class Airframe:
             qbar_pa=self.get("qbar_psf") * PSF_TO_PA)
         self.set_setpoints(pitch_rad=self.get("theta_rad"), roll_rad=0.0,
                            heading_rad=self.get("psi_rad"), airspeed_mps=airspeed_mps)
-        self.set("ap_engage", 1.0)
+        self.set("ap_engage", 1.0 if self.law == "aircraft" else 0.0)
         self._apply_wind()
         return self.trim_result
 
@@ -385,6 +417,11 @@ class Airframe:
             n["heading_cmd_rad"].set_double_value(heading_rad)
         if airspeed_mps is not None:
             n["vt_cmd_fps"].set_double_value(airspeed_mps * M_TO_FT)
+
+    def law_nodes(self) -> dict:
+        """The setpoint, engage and throttle nodes by PROPS key (LAW_PROPS and
+        ``throttle_cmd``): what a law flown from Python reads and writes."""
+        return {k: self._node[k] for k in (*LAW_PROPS, "throttle_cmd")}
 
     def use_external_actuators(self, on: bool = True) -> None:
         """From now on the aerodynamics uses the positions Python writes."""
@@ -469,5 +506,6 @@ class Airframe:
                 "temperature_k": self.get("temperature_r") * RANKINE_TO_K}
 
 
-__all__ = ["Airframe", "AirframeError", "TrimError", "TrimResult", "PROPS", "SETUP_PROPS",
-           "FLIGHT_STATE", "JSBSIM_GAMMA", "check_model", "pitot_total_ratio"]
+__all__ = ["Airframe", "AirframeError", "LAW_PROPS", "LAWS", "LocalNode", "TrimError",
+           "TrimResult", "PROPS", "SETUP_PROPS", "FLIGHT_STATE", "JSBSIM_GAMMA", "check_model",
+           "pitot_total_ratio"]

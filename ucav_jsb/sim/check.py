@@ -158,6 +158,24 @@ def _contract() -> list[str]:
     return [*PROPS.values(), *AP_OUTPUTS]
 
 
+def _law_properties() -> list[str]:
+    """The aircraft's own law in the contract: an aircraft without any of them has no law
+    and is flown with control.law generic."""
+    from ucav_jsb.aircraft import LAW_PROPERTIES
+    from ucav_jsb.sim.airframe import AP_OUTPUTS
+
+    return [*LAW_PROPERTIES.values(), *AP_OUTPUTS]
+
+
+def _lawless(missing: list[str]) -> bool:
+    return set(_law_properties()) <= set(missing)
+
+
+LAWLESS_NOTE = ("the model has no control law of its own (none of {props} is defined): fly "
+                "it with control: {{law: generic}} (ucav_jsb.control.law designs one from its "
+                "trim and linearisation); control.law aircraft, the default, is refused for it")
+
+
 def _hinge_row_variables(xml: Path, manifest: Manifest) -> dict[str, str]:
     """The row variable of each surface's C_h table, as the XML spells it."""
     try:
@@ -298,6 +316,10 @@ def check_aircraft(aircraft_dir: str | Path, altitude_m: float = DEFAULT_ALTITUD
     told = "\n".join(report.problems)
     missing = [p for p in child.get("missing", [])
                if f'<function name="{p}">' not in told]  # a missing hinge table, reported
+    if _lawless(missing):
+        law = _law_properties()
+        report.notes.append(LAWLESS_NOTE.format(props=", ".join(law)))
+        missing = [p for p in missing if p not in law]
     if missing:
         report.problems += _missing_messages(d, manifest, missing, wanted,
                                              child.get("catalog", []))
@@ -683,7 +705,8 @@ def _child_body(job: dict[str, Any], out: dict[str, Any]) -> None:
     sys.stdout.write(json.dumps({"missing": out["missing"],
                                  "catalog": out.get("catalog", [])}) + "\n")
     sys.stdout.flush()
-    if out["missing"]:
+    lawless = _lawless(out["missing"])
+    if [p for p in out["missing"] if not (lawless and p in _law_properties())]:
         return
     ran = True
     try:
@@ -704,7 +727,7 @@ def _child_body(job: dict[str, Any], out: dict[str, Any]) -> None:
     if job["probe"] is None or not ran:
         return
     try:
-        af = Airframe(d, check=False)
+        af = Airframe(d, check=False, law="generic" if lawless else "aircraft")
         out["trim"] = af.trim(job["altitude_m"], job["airspeed_mps"]).as_dict()
     except AirframeError as exc:
         out["errors"].append(f"trim at {job['altitude_m']:g} m, {job['airspeed_mps']:g} m/s: "

@@ -597,5 +597,36 @@ class FlightComputer:
             rescale, EPSILON, self.pinned, self.effectiveness_used, self._b_scaled, self._gain)
 
 
-__all__ = ["FlightComputer", "allocation_travel", "axis_inertia", "onboard_air_data",
-           "B_SCHEDULE_HZ", "EPSILON"]
+class GenericLawDriver:
+    """``control.law: generic`` in the lockstep: the law (``ucav_jsb.control.law``) run on
+    each sensor sample, its surface command written into the lockstep's command buffer every
+    step (held between samples) and its throttle into the pilot's throttle. The setpoints
+    are read where the lockstep and live mode write them (the airframe's setpoint nodes)."""
+
+    def __init__(self, law: Any, setpoint_nodes: Sequence[Any], heading_hold_node: Any,
+                 throttle_node: Any, vt_fps_to_mps: float):
+        self.law = law
+        self._nodes = tuple(setpoint_nodes)  # pitch, roll, heading [rad], airspeed [ft/s]
+        self._hold = heading_hold_node
+        self._throttle = throttle_node
+        self._vt_scale = float(vt_fps_to_mps)
+        self._setpoint = np.zeros(5)
+        throttle_node.set_double_value(law.throttle)
+
+    def step(self, command_rad: np.ndarray, sample: Any) -> None:
+        """The law's command into ``command_rad`` (the control law's output this step)."""
+        if sample is not None:
+            sp = self._setpoint
+            n = self._nodes
+            sp[0] = n[0].get_double_value()
+            sp[1] = n[1].get_double_value()
+            sp[2] = n[2].get_double_value()
+            sp[3] = n[3].get_double_value() * self._vt_scale
+            sp[4] = self._hold.get_double_value()
+            self.law.update(sample.time_s, sample.flight_state, sp)
+            self._throttle.set_double_value(self.law.throttle)
+        command_rad[:] = self.law.command_rad
+
+
+__all__ = ["FlightComputer", "GenericLawDriver", "allocation_travel", "axis_inertia",
+           "onboard_air_data", "B_SCHEDULE_HZ", "EPSILON"]

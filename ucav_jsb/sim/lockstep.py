@@ -167,7 +167,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     plant, air = scenario.plant, scenario.atmosphere
     surfaces = scenario.surfaces
     try:
-        af = Airframe(scenario.aircraft_dir, dt)
+        af = Airframe(scenario.aircraft_dir, dt, law=scenario.control.law)
         af.set_atmosphere(air.delta_t_k, (air.wind_mps.north, air.wind_mps.east,
                                           air.wind_mps.down))
         af.set_hinge_departure(surface_values(plant.hinge_scale, 1.0, surfaces),
@@ -251,6 +251,9 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     # law's command and everything downstream of it; None flies the aircraft's mixer.
     fc = _flight_computer(scenario, design_params, dt, cmd) if with_alloc else None
     truth_fc = fc if fc is not None and fc.mode == "truth" else None
+    # control.law generic: the designed law writes the command the aircraft's law would
+    law = (_generic_law(scenario, design_params, sensors, af, trim, pos0)
+           if scenario.control.law == "generic" else None)
     sample = None
     sample_cur = np.full(n_s, np.nan)
     sample_pos = np.full(n_s, np.nan)
@@ -287,6 +290,8 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
             if sample is not None:
                 sample_cur = sample.current_a
                 sample_pos = sample.position_rad
+            if law is not None:
+                law.step(cmd, sample)
             if fc is not None:
                 fc.step(k, cmd, sample)
             det_out = detector.update(sample, cmd) if (detector is not None
@@ -397,6 +402,35 @@ def _flight_computer(scenario: Scenario, design: list[ActuatorParams], dt_s: flo
                           ctl.truth_latency_s, scenario.detector.qbar_source,
                           (scenario.initial.altitude_m, scenario.initial.airspeed_mps),
                           command_rad, axis_inertia(scenario.aircraft_dir))
+
+
+def _generic_law(scenario: Scenario, design: list[ActuatorParams], sensors: SensorSuite,
+                 af: Airframe, trim: Any, pos0: np.ndarray) -> Any:
+    """The generic law of a ``control.law: generic`` flight (``ucav_jsb.control.law``), its
+    gains designed from the aircraft's trim and linearisation at the initial state
+    (``ucav_jsb.design.flight_law``), flying the design servos' travel and rate."""
+    from ucav_jsb.control import ControlEffectiveness
+    from ucav_jsb.control.law import GenericLaw
+    from ucav_jsb.design.flight_law import LawDesignError, schedule_for
+    from ucav_jsb.units import FT_TO_M
+
+    from .flight_computer import GenericLawDriver
+
+    try:
+        schedule = schedule_for(scenario.aircraft_dir, scenario.initial.altitude_m,
+                                scenario.initial.airspeed_mps)
+        effectiveness = ControlEffectiveness.from_aircraft(scenario.aircraft_dir)
+    except (LawDesignError, AircraftError) as exc:
+        raise RunFailure(f"control.law generic: {exc}", 0.0) from exc
+    travel = np.array([p.travel_rad for p in design])
+    law = GenericLaw(schedule, effectiveness, -travel, travel,
+                     [p.no_load_rate_rad_s for p in design],
+                     sensors.steps_per_sample * scenario.dt_s)
+    law.reset_to_trim(pos0, trim.throttle)
+    n = af.law_nodes()
+    return GenericLawDriver(law, [n["pitch_cmd_rad"], n["roll_cmd_rad"], n["heading_cmd_rad"],
+                                  n["vt_cmd_fps"]], n["heading_hold"], n["throttle_cmd"],
+                            FT_TO_M)
 
 
 @njit(cache=True, nogil=True)
