@@ -122,7 +122,10 @@ def jsbsim_linearisation(af) -> tuple[np.ndarray, np.ndarray]:
     """JSBSim's own A (9 x 9, SI) over JSBSIM_STATES and the throttle's column (9,)."""
     import jsbsim
 
+    dt = af.fdm.get_delta_t()
     lin = jsbsim.FGLinearization(af.fdm)
+    # it leaves the integration suspended, its saved step zero (jsbsim 1.3.3)
+    af.fdm.set_dt(dt)
     names = tuple(lin.x_names)
     if names[:9] != JSBSIM_STATES:
         raise LawDesignError(f"JSBSim's linearisation has states {names}, expected "
