@@ -104,6 +104,25 @@ def sweep_table(runs: list[dict[str, Any]]) -> str:
                   "peak attitude error, median / max [deg]"], rows)
 
 
+def axis_table(runs: list[dict[str, Any]]) -> str:
+    """Per row and per axis of the damaged surface: detected of the events the truth calls
+    observable (the rest: how many were unobservable)."""
+    axes = ("pitch", "roll", "yaw")
+    rows = []
+    for r in runs:
+        m = read_manifest(aircraft_root() / r["aircraft"])
+        cells = []
+        for axis in axes:
+            ev = [e for c in r["records"] for e in (c.get("summary") or {}).get("events") or []
+                  if m.decls[e["surface"]].axis == axis]
+            unobs = sum(e["outcome"] == "unobservable" for e in ev)
+            det = sum(e["outcome"] == "detected" for e in ev)
+            cells.append(f"{det} / {len(ev) - unobs} ({unobs} unobservable)")
+        rows.append([r["aircraft"], r["law"], *cells])
+    return table(["aircraft", "control.law", *(f"{a}: detected / observable" for a in axes)],
+                 rows)
+
+
 def scenario_lines() -> list[str]:
     sc = ucav_jsb.load_scenario(SCENARIOS / SCENARIO)
     res = ucav_jsb.simulate(sc)
@@ -115,7 +134,7 @@ def scenario_lines() -> list[str]:
     for e in res.summary["events"]:
         t = e.get("detection_time_s")
         lines.append(f"- {e['at_s']:.1f} s {e['surface']} failure {e['failure_rate']:.2f}: "
-                     f"{e['outcome']}" + (f", grade {e.get('grade')} in {t:.2f} s"
+                     f"{e['outcome']}" + (f", grade {e.get('detected_grade')} in {t:.2f} s"
                                           if t is not None else ""))
     return lines
 
@@ -124,7 +143,8 @@ def render(runs: list[dict[str, Any]], lines: list[str], wall_s: float) -> str:
     return "\n".join([
         START, "",
         f"`scenarios/{SWEEP}`, the ucav on the same cases (its surface of the same axis), "
-        "the robust method:", "", sweep_table(runs), "", *lines, "",
+        "the robust method:", "", sweep_table(runs), "", "By the damaged surface's axis:", "",
+        axis_table(runs), "", *lines, "",
         f"Written by `python scripts/a4_results.py` at {commit_stamp(REPO)} in "
         f"{wall_s / 60.0:.1f} min.", "", END])
 

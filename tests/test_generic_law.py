@@ -187,3 +187,18 @@ def test_a4_flies_its_shipped_damage_scenario() -> None:
     ev = res.summary["events"][0]
     assert ev["outcome"] == "detected" and ev["detected_grade"] == pytest.approx(0.5)
     assert res.summary["false_alarms"] == []
+
+
+def test_shipped_a4_is_what_derive_a4_writes() -> None:
+    """aircraft/A4 is scripts/derive_a4.py's output on the installed JSBSim's A-4, licence
+    and notice included."""
+    import subprocess
+    import sys
+
+    repo = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, str(repo / "scripts" / "derive_a4.py"), "--check"],
+                         capture_output=True, text=True, timeout=300, check=False)
+    assert res.returncode == 0, res.stdout + res.stderr
+    head = (A4 / "A4.xml").read_text()[:2000]
+    assert "GNU Lesser General Public License 2.1" in head
+    assert "GNU LESSER GENERAL PUBLIC LICENSE" in (A4 / "LICENSE-JSBSim.txt").read_text()

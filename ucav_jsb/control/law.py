@@ -100,6 +100,17 @@ class LawSchedule:
             return a
         return (1.0 - w) * a + w * getattr(self.points[i + 1], name)
 
+    def table(self) -> np.ndarray:
+        """Every scheduled quantity of each point in one row (TABLE_FIELDS, flattened), for
+        one interpolation per sample."""
+        return np.array([np.concatenate([np.ravel(getattr(p, f)) for f in TABLE_FIELDS])
+                         for p in self.points])
+
+
+# The scheduled quantities, in the order of LawSchedule.table's rows.
+TABLE_FIELDS = ("alpha_rad", "throttle", "heading_gain", "input_range", "k_lon", "k_lat",
+                "surfaces_rad")
+
 
 class GenericLaw:
     """The generic law in flight (see the module docstring).
@@ -137,6 +148,22 @@ class GenericLaw:
         self._x_lat = np.zeros(N_LAT)
         self._last_b_t = -math.inf
         self.moment_demand_nm = np.zeros(3)  # the last [dL, dM, dN]
+        self._table = schedule.table()
+        self._knots = [p.qbar_pa for p in schedule.points]
+        self._row = self._table[0].copy()
+        # the row's views, TABLE_FIELDS in order, each block after the previous one's end
+        views, start = {}, 0
+        for f in TABLE_FIELDS:
+            shape = np.shape(getattr(p0, f))
+            size = int(np.prod(shape))
+            views[f] = self._row[start:start + size].reshape(shape)
+            start += size
+        self._alpha_trim, self._throttle_trim = views["alpha_rad"], views["throttle"]
+        self._heading_gain, self._range = views["heading_gain"], views["input_range"]
+        self._k_lon, self._k_lat = views["k_lon"], views["k_lat"]
+        self._u_trim = views["surfaces_rad"]
+        self._d_lon = np.zeros(2)
+        self._d_lat = np.zeros(2)
 
     def _point_at_start(self) -> LawPoint:
         pts = self.schedule.points
@@ -160,28 +187,27 @@ class GenericLaw:
         t_k, _ = isa_temperature_pressure(h)
         qbar = 0.5 * isa_density(h) * v * v
         mach = v / math.sqrt(GAMMA * R_AIR * t_k)
-        sch = self.schedule
-        k_lon, k_lat = sch.blend("k_lon", qbar), sch.blend("k_lat", qbar)
-        u_trim = sch.blend("surfaces_rad", qbar)
-        rng = sch.blend("input_range", qbar)
+        self._scheduled(qbar)
+        k_lon, k_lat, u_trim = self._k_lon, self._k_lat, self._u_trim
+        rng = self._range
         dt = self.dt_s
         # longitudinal
         x = self._x_lon
         e_theta = theta - setpoint[0]
         e_v = v - setpoint[3]
         x[LON_V] = e_v
-        x[LON_ALPHA] = alpha - sch.blend("alpha_rad", qbar)
+        x[LON_ALPHA] = alpha - float(self._alpha_trim)
         x[LON_Q] = q
         x[LON_THETA] = e_theta
         x[LON_INT_THETA] = _held(x[LON_INT_THETA] + e_theta * dt, k_lon[0, LON_INT_THETA],
                                  rng[0])
         x[LON_INT_V] = _held(x[LON_INT_V] + e_v * dt, k_lon[1, LON_INT_V], rng[1])
-        d_lon = -k_lon @ x
+        d_lon = np.dot(k_lon, x, out=self._d_lon)
         # lateral
         head = 0.0
         if setpoint[4] > 0.5:
             err = math.atan2(math.sin(setpoint[2] - psi), math.cos(setpoint[2] - psi))
-            head = min(max(sch.blend("heading_gain", qbar) * err, -MAX_HEADING_BANK_RAD),
+            head = min(max(float(self._heading_gain) * err, -MAX_HEADING_BANK_RAD),
                        MAX_HEADING_BANK_RAD)
         phi_cmd = min(max(setpoint[1] + head, -MAX_BANK_RAD), MAX_BANK_RAD)
         e_phi = phi - phi_cmd
@@ -191,9 +217,9 @@ class GenericLaw:
         y[LAT_R] = r - G0 * math.sin(phi) * math.cos(theta) / v
         y[LAT_PHI] = e_phi
         y[LAT_INT_PHI] = _held(y[LAT_INT_PHI] + e_phi * dt, k_lat[0, LAT_INT_PHI], rng[2])
-        d_lat = -k_lat @ y
+        d_lat = np.dot(k_lat, y, out=self._d_lat)
         dm = self.moment_demand_nm
-        dm[ROLL], dm[PITCH], dm[YAW] = d_lat[0], d_lon[0], d_lat[1]
+        dm[ROLL], dm[PITCH], dm[YAW] = -d_lat[0], -d_lon[0], -d_lat[1]
         # allocation about the trim surfaces
         if time_s - self._last_b_t >= 1.0 / B_SCHEDULE_HZ - 1e-9:
             self.effectiveness.at(qbar, mach, alpha, beta, self.command_rad, out=self._b)
@@ -202,11 +228,23 @@ class GenericLaw:
         self._v += dm
         step_box(self.travel_lo, self.travel_hi, self.command_rad, self.max_step, self._lo,
                  self._hi)
-        self.command_rad[:] = self._alloc.solve(self._b, self._v, self._lo, self._hi,
-                                                np.ascontiguousarray(u_trim))
-        self.throttle = min(max(float(sch.blend("throttle", qbar)) + float(d_lon[1]), 0.0),
-                            1.0)
+        self.command_rad[:] = self._alloc.solve(self._b, self._v, self._lo, self._hi, u_trim)
+        self.throttle = min(max(float(self._throttle_trim) - d_lon[1], 0.0), 1.0)
         return self.command_rad
+
+    def _scheduled(self, qbar_pa: float) -> None:
+        """The schedule's row at ``qbar_pa`` (linear between the points, held beyond) into
+        the law's own row, whose views are the gains and trims."""
+        q, t = self._knots, self._table
+        if len(q) == 1 or qbar_pa <= q[0]:
+            self._row[:] = t[0]
+        elif qbar_pa >= q[-1]:
+            self._row[:] = t[-1]
+        else:
+            i = next(k for k in range(len(q) - 1) if qbar_pa < q[k + 1])
+            w = (qbar_pa - q[i]) / (q[i + 1] - q[i])
+            np.multiply(t[i], 1.0 - w, out=self._row)
+            self._row += w * t[i + 1]
 
 
 def _held(value: float, gain: float, input_range: float) -> float:
