@@ -259,13 +259,6 @@ def _simulate(sc: Scenario, *, detector: bool = True,
     return RunResult(frame, summary)
 
 
-def _heading_held(sc: Scenario) -> bool:
-    """Whether the control law holds a heading (the lockstep's rule: a bank command with no
-    heading command switches the hold off)."""
-    roll_given = sc.commands.roll_deg not in (None, 0, 0.0)
-    return not (roll_given and sc.commands.heading_deg is None)
-
-
 def _onboard_b(sc: Scenario) -> tuple[Callable | None, np.ndarray, np.ndarray, np.ndarray]:
     """For the recovery figures: the onboard B at a true flight condition (ISA q-bar and Mach;
     None when the aircraft's model cannot give B), each surface's allocation travel and its
@@ -297,7 +290,7 @@ def _with_recovery(sc: Scenario, frame: pd.DataFrame, events: list[dict[str, Any
     """The events, each with its ``recovery`` block (``ucav_jsb.results.recovery``) and the
     time from it to the allocation's first change on its surface (``reallocation_time_s``,
     None under the mixer or when there was none)."""
-    from ucav_jsb.results.recovery import event_recovery, reallocation_time_s
+    from ucav_jsb.results.recovery import event_recovery, heading_held, reallocation_time_s
 
     if not events:
         return events
@@ -311,7 +304,8 @@ def _with_recovery(sc: Scenario, frame: pd.DataFrame, events: list[dict[str, Any
         rec = dict(e)
         rec["reallocation_time_s"] = (None if flight.reallocations is None else
                                       reallocation_time_s(e, flight.reallocations, assess))
-        rec["recovery"] = event_recovery(e, events, record, sc.surfaces, _heading_held(sc),
+        held = heading_held(sc.commands.roll_deg, sc.commands.heading_deg)
+        rec["recovery"] = event_recovery(e, events, record, sc.surfaces, held,
                                          assess, failed, b_at, lo, hi, stop)
         out.append(rec)
     return out

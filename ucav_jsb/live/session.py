@@ -26,7 +26,7 @@ from ucav_jsb.fields import StrictModel, require_positive
 from ucav_jsb.jsonsafe import jsonable
 from ucav_jsb.live.commands import parse_command
 from ucav_jsb.live.pacing import DEFAULT_MAX_BEHIND_S, Pacer
-from ucav_jsb.results.recovery import RECOVERY_KEYS, assess, attitude_error_deg
+from ucav_jsb.results.recovery import RECOVERY_KEYS, assess, attitude_error_deg, heading_held
 from ucav_jsb.results.run import RunResult
 from ucav_jsb.sim.airframe import FLIGHT_STATE
 from ucav_jsb.sim.stepcontrol import StepControl
@@ -144,10 +144,9 @@ class LiveSession:
         # each event's recovery, as it becomes known: the panel's own once the event's
         # assessment window is over (from the recorded steps it kept, ``_attitude``), the
         # summary's when the flight ends (with recoverable and the reallocation time)
-        from ucav_jsb.api import _heading_held
-
         self._assess_s = float(scenario.control.assess_s)
-        self._heading_held = _heading_held(scenario)
+        self._heading_held = heading_held(scenario.commands.roll_deg,
+                                          scenario.commands.heading_deg)
         self._attitude: deque[tuple[float, ...]] = deque(
             maxlen=math.ceil(self._assess_s / (stride * dt)) + 2)
         self._unassessed: list[int] = []  # indices into the lockstep's events

@@ -58,6 +58,14 @@ RECOVERY_KEYS = ("survived", "recoverable", "rms_attitude_error_deg", "peak_atti
                  "altitude_lost_m", "recovery_time_s", "assessed_s")
 
 
+def heading_held(roll_command: Any, heading_command: Any) -> bool:
+    """Whether the control law holds a heading, from the scenario's roll and heading
+    commands (``commands.roll_deg``, ``commands.heading_deg``): the lockstep's rule, a bank
+    command with no heading command switches the hold off."""
+    roll_given = roll_command not in (None, 0, 0.0)
+    return not (roll_given and heading_command is None)
+
+
 def attitude_error_deg(theta_deg: np.ndarray, theta_cmd_deg: np.ndarray, phi_deg: np.ndarray,
                        phi_cmd_deg: np.ndarray, psi_deg: np.ndarray, psi_cmd_deg: np.ndarray,
                        heading_held: bool) -> np.ndarray:
@@ -252,4 +260,5 @@ def reallocation_time_s(event: Mapping[str, Any], reallocations: Sequence[Mappin
 
 __all__ = ["ATTITUDE_BAND_DEG", "STARTUP_S", "SURVIVAL_LIMITS", "RECOVERY_KEYS", "assess",
            "attitude_error_deg", "demands_inside", "event_recovery", "faults_in_force",
+           "heading_held",
            "reallocation_time_s", "remaining_surfaces"]
