@@ -131,9 +131,9 @@ def check_control(data: Mapping[str, Any], bad: set[str], aircraft_dir: Path | N
 @lru_cache(maxsize=64)
 def law_problem(aircraft_dir: str, law: str) -> str | None:
     """Why ``law`` cannot fly this aircraft (None when it can): ``aircraft`` needs the XML's
-    own law, every property of ``ucav_jsb.aircraft.LAW_PROPERTIES`` defined in the model (a
-    <property> declaration or a component's name); ``generic`` needs the onboard model's
-    control effectiveness (checked with the initial state)."""
+    own law, every property of ``ucav_jsb.aircraft.LAW_PROPERTIES`` defined in a model that
+    has a flight control (a <property> declaration or a component's name); ``generic``
+    needs the onboard model's control effectiveness (checked with the initial state)."""
     from ucav_jsb.aircraft import LAW_PROPERTIES, AircraftError, fcs_components
 
     if law != "aircraft":
@@ -145,6 +145,8 @@ def law_problem(aircraft_dir: str, law: str) -> str | None:
         comps = fcs_components(d)
     except (OSError, AircraftError):
         return None  # the aircraft's own problem, reported with its key
+    if not comps and "<flight_control" not in text and "<system" not in text:
+        return None  # no flight control at all: what the model lacks is the loader's to say
     missing = [p for p in LAW_PROPERTIES.values()
                if p not in comps and f">{p}</property>" not in text]
     if not missing:
