@@ -83,7 +83,8 @@ def test_scenario_schema_types_the_sensor_and_detector_keys() -> None:
     detector = _resolve(root["properties"]["detector"], root)
     window = detector["properties"]["window_s"]
     assert (window["minimum"], window["maximum"], window["default"]) == (0.01, 10.0, 0.4)
-    assert detector["properties"]["method"]["enum"] == ["paper", "robust", "motion", "none"]
+    assert detector["properties"]["method"]["enum"] == ["paper", "robust", "motion", "fused",
+                                                         "none"]
 
 
 def test_walker_finds_a_free_object() -> None:

@@ -107,6 +107,14 @@ class _FlownMotion(_FlownDetector):
                                sample.pitot_pa)
 
 
+class _FlownFused(_FlownDetector):
+    """The fused method as the lockstep drives it: every signal of both methods in."""
+
+    def update(self, sample, command_rad):
+        return self.det.update(sample.current_a, sample.position_rad, command_rad,
+                               sample.flight_state, sample.gyro_rad_s, sample.pitot_pa)
+
+
 def _detector_factory(scenario: Scenario) -> Callable | None:
     """What the lockstep calls to build the scenario's detector (None for method none)."""
     from ucav_jsb.detector import FailureDetector, OnboardModel
@@ -124,6 +132,19 @@ def _detector_factory(scenario: Scenario) -> Callable | None:
                                                sensor_cfg.sample_period_s or dt_s), settings)
 
         return motion_factory
+    if settings.method == "fused":
+        from ucav_jsb.detector.fused import FusedDetector
+        from ucav_jsb.detector.motion import MotionModel
+
+        def fused_factory(scenario, sensor_cfg, dt_s):
+            me = settings.model_error
+            return _FlownFused(FusedDetector.build(
+                settings, OnboardModel.from_aircraft(scenario.aircraft_dir, me.hinge_scale,
+                                                     me.motor_scale),
+                MotionModel.from_aircraft(scenario.aircraft_dir),
+                sensor_cfg.sample_period_s or dt_s), settings)
+
+        return fused_factory
 
     def factory(scenario, sensor_cfg, dt_s):
         me = settings.model_error
@@ -246,10 +267,13 @@ def _simulate(sc: Scenario, *, detector: bool = True,
         # scheduled ones the record never reached; the flown scheduled ones are a prefix of
         # the schedule, so a run without live events scores exactly the schedule.
         n_flown = sum(1 for e in flight.events if "source" not in e)
+        sus = getattr(flight.detector.det, "calibration_suspect_s", None)
+        suspect = ({} if sus is None else
+                   {s: float(x) for s, x in zip(sc.surfaces, sus) if math.isfinite(x)})
         summary.update(score_flight([*flight.events, *scheduled[n_flown:]],
                                     flight.detector.det.outputs,
                                     flight.detector.settings.grade_step, t, truth_current,
-                                    truth_error, surfaces=sc.surfaces))
+                                    truth_error, surfaces=sc.surfaces, suspect_s=suspect))
         summary["detector"] = flight.detector.settings.model_dump(mode="json")
     summary["events"] = _with_recovery(sc, frame, summary["events"], flight)
     summary["control"] = sc.control.model_dump(mode="json")

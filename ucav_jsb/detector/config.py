@@ -15,7 +15,7 @@ from pydantic import Field, model_validator
 
 from ucav_jsb.fields import Block, Integer, Quantity, StrictModel, SurfaceName, _Range
 
-METHODS = ("paper", "robust", "motion", "none")
+METHODS = ("paper", "robust", "motion", "fused", "none")
 
 _ModelScale = Annotated[Quantity, _Range(0.2, 5.0)]
 
@@ -119,6 +119,20 @@ class RobustConfig(StrictModel):
     voltage_fraction: Annotated[Quantity, _Range(0.1, 1.0)] = Field(
         0.9, description="A loop whose estimated voltage R_a I + C_e N delta' exceeds this "
         "fraction of its supply is saturated and not diagnosed [-], 0.1 to 1."
+    )
+    suspect_grade: Literal["design", "withhold"] = Field(
+        "design", description="A surface whose calibration is suspect (its slope at "
+        "calibration_bound, or its line off the design model by more than 3 sigma of the "
+        "priors, or a step in the calibration's first half: calibration_suspect in the "
+        "outputs): 'design', graded from the design model (the paper's estimate), the priors' "
+        "3 sigma its change test's allowance; 'withhold', no diagnosis from its current."
+    )
+    no_authority: bool = Field(
+        True, description="A surface whose current carries no hinge load (the fault "
+        "isolation's floating test, or an accepted failure rate of 0.96 or more) is named "
+        "no_authority, with both candidate kinds (floating, loss): the current cannot tell a "
+        "floating surface from a loss of all of it, and to the allocator both leave the "
+        "surface no authority. false: named floating, as the paper method does."
     )
     gate_holdoff_s: Annotated[Quantity, _Range(0.0, 5.0, unit="s")] = Field(
         0.3, description="Time a surface stays gated after leaving a stop or a voltage "
@@ -235,7 +249,10 @@ class DetectorConfig(StrictModel):
         "estimate against an in-flight calibration, with a change test and saturation "
         "gating; 'motion': each surface's effectiveness from the aircraft's motion (rate "
         "gyro, air data, deflections, the onboard aerodynamic model; no current), graded by "
-        "the paper's stability rule; 'none': no detector."
+        "the paper's stability rule; 'fused': robust and motion together, per surface the "
+        "robust method's diagnosis while its current resolves a grade step and the motion "
+        "method's where it does not and the motion is observable "
+        "(ucav_jsb.detector.fused); 'none': no detector."
     )
     qbar_source: Literal["isa", "pitot"] = Field(
         "isa", description="Dynamic pressure of the onboard model: 'isa', the standard day's "
@@ -275,12 +292,14 @@ class DetectorConfig(StrictModel):
     )
     robust: Annotated[RobustConfig, Block] = Field(
         default_factory=RobustConfig,  # type: ignore[arg-type]
-        description="Settings of method 'robust' (window_s, max_change, block_samples and "
-        "estimator_tau_s are the paper's and do not apply to it).",
+        description="Settings of method 'robust' and of the current part of 'fused' "
+        "(window_s, max_change, block_samples and estimator_tau_s are the paper's and do not "
+        "apply to it).",
     )
     motion: Annotated[MotionConfig, Block] = Field(
         default_factory=MotionConfig,  # type: ignore[arg-type]
-        description="Settings of method 'motion' (it reads no current: filter_hz, "
+        description="Settings of method 'motion' and of the motion part of 'fused' (it "
+        "reads no current: filter_hz, "
         "filter_order, estimator_tau_s, min_current_a and model_error are the current "
         "methods' and do not apply to it).",
     )
