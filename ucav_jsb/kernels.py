@@ -50,13 +50,14 @@ if TYPE_CHECKING:
 # The kernels the lockstep calls from Python, by what needs them ("none": every flight; a
 # detector method: its flights). Each compiles, and is cached, with everything it calls.
 ENTRY_KERNELS: dict[str, tuple[str, ...]] = {
-    "none": ("ucav_jsb.sim.actuator:_bank_step", "ucav_jsb.sim.sensors:_measure",
-             "ucav_jsb.sim.lockstep:_record"),
-    "paper": ("ucav_jsb.detector.bundles:flown_paper",),
-    "robust": ("ucav_jsb.detector.bundles:flown_robust",),
-    "motion": ("ucav_jsb.detector.motion:motion_sample",),
+    "none": ("ucav_jsb.sim.lockstep:_step_kernel",),
+    # with a detector the record's detector blocks too
+    "paper": ("ucav_jsb.detector.bundles:flown_paper", "ucav_jsb.sim.lockstep:_record_detector"),
+    "robust": ("ucav_jsb.detector.bundles:flown_robust",
+               "ucav_jsb.sim.lockstep:_record_detector"),
+    "motion": ("ucav_jsb.detector.motion:motion_sample", "ucav_jsb.sim.lockstep:_record_detector"),
     "fused": ("ucav_jsb.detector.bundles:flown_robust", "ucav_jsb.detector.motion:motion_sample",
-              "ucav_jsb.detector.fused:_arbitrate"),
+              "ucav_jsb.detector.fused:_arbitrate", "ucav_jsb.sim.lockstep:_record_detector"),
     # control.allocation wls: the flight computer's own kernels (the allocator's and the
     # onboard B's, in ucav_jsb.control, are compiled by the same warm-up)
     "wls": ("ucav_jsb.sim.flight_computer:_prepare",

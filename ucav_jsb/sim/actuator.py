@@ -110,6 +110,8 @@ from ucav_jsb.faults import FAULT_CODE
 from ucav_jsb.fields import require_positive
 from ucav_jsb.units import DEG
 
+from .packed import pack, unpack, view1, view2, view3, view4
+
 __all__ = [
     "ActuatorBank",
     "ActuatorParams",  # defined with the other settings models, in ucav_jsb.config.actuators
@@ -212,6 +214,11 @@ _N_FAULT = 3
 # State rows: I, omega/N, gear-output position, its previous value, filtered derivative,
 # integrator, voltage, felt hinge moment, surface position, surface rate, fault steps.
 _N_STATE = 11
+# the state rows the lockstep reads after a step
+ROW_CURRENT, ROW_ACTUATOR_POSITION, ROW_POSITION = 0, 2, 8
+# The bank's buffer's slots (ucav_jsb.sim.packed), in the order __init__ packs them.
+B_CTRL, B_PHI, B_GAM, B_LOCK, B_STATE, B_WORK, B_FAULT, B_DAMPING = range(8)
+_N_SLOTS = 8
 
 
 def _augmented(p: ActuatorParams) -> np.ndarray:
@@ -389,16 +396,28 @@ class ActuatorBank:
         st[6] = u0
         st[7] = hinge0
         st[8] = pos0
-        self.current_a = _read_only(st[0])
-        self.rate_rad_s = _read_only(st[1])
-        self.position_rad = _read_only(st[8])
-        self.actuator_position_rad = _read_only(st[2])
-        self.voltage_v = _read_only(st[6])
-        self.felt_hinge_nm = _read_only(st[7])
-        self._fault = np.zeros((n, _N_FAULT))
+        # every array the kernel reads or writes in one buffer (ucav_jsb.sim.packed): the
+        # lockstep's step kernel takes it as one argument; the attributes are views of it
+        buf, _ = pack([self._ctrl, self._phi, self._gam, self._lock, self._state, self._work,
+                       np.zeros((n, _N_FAULT)), np.zeros(n)])
+        self.move_to(buf)
         self._healthy = (self._ctrl.copy(), self._phi.copy(), self._gam.copy(),
                          self._lock.copy())
         self._no_damping = np.zeros(n)
+
+    def move_to(self, buf: np.ndarray) -> None:
+        """Keep the bank's arrays in ``buf`` from now on: a copy of its packed buffer (the
+        lockstep moves it into the one buffer its step kernel takes)."""
+        self._buf = buf
+        (self._ctrl, self._phi, self._gam, self._lock, self._state, self._work, self._fault,
+         self._damping) = unpack(buf, _N_SLOTS)
+        st = self._state
+        self.current_a = _read_only(st[ROW_CURRENT])
+        self.rate_rad_s = _read_only(st[1])
+        self.position_rad = _read_only(st[ROW_POSITION])
+        self.actuator_position_rad = _read_only(st[ROW_ACTUATOR_POSITION])
+        self.voltage_v = _read_only(st[6])
+        self.felt_hinge_nm = _read_only(st[7])
 
     # -- faults ------------------------------------------------------------------------------
 
@@ -480,6 +499,18 @@ class ActuatorBank:
         _bank_step(self._ctrl, self._phi, self._gam, self._lock, self._state, self._work,
                    np.asarray(cmd_rad, dtype=np.float64), np.asarray(hinge_nm, dtype=np.float64),
                    self._fault, damping)
+
+
+# The bank's buffer's slots, in the order __init__ packs them.
+
+
+@njit(cache=True, nogil=True, inline="always")
+def bank_step_packed(bank_buf: np.ndarray, cmd: np.ndarray, hinge: np.ndarray) -> None:
+    """``ActuatorBank.step`` on the bank's packed buffer (its damping slot holds the hinge
+    damping of floating surfaces), for a kernel that steps the bank itself."""
+    _bank_step(view2(bank_buf, B_CTRL), view4(bank_buf, B_PHI), view4(bank_buf, B_GAM),
+               view3(bank_buf, B_LOCK), view2(bank_buf, B_STATE), view2(bank_buf, B_WORK),
+               cmd, hinge, view2(bank_buf, B_FAULT), view1(bank_buf, B_DAMPING))
 
 
 # --- the compiled kernel ------------------------------------------------------------------------

@@ -451,6 +451,21 @@ class Airframe:
         per-step read of the lockstep."""
         return [n.get_double_value() * c for n, c in self._cmd_hinge]
 
+    def step_inputs(self) -> tuple[list, list[float]]:
+        """What the lockstep reads every step, as the property nodes' bound getters and the
+        factor that takes each reading to SI: the flight state (FLIGHT_STATE order), the
+        surfaces' commands (rad) and hinge moments (N m), then the static pressure (Pa) and
+        the Mach number of ``pitot_pa``."""
+        fs_scale = [FT_TO_M, FT_TO_M] + [1.0] * (len(self._fs_nodes) - 2)
+        nodes = [*self._fs_nodes, *(n for n, _ in self._cmd_hinge), *self._pitot_nodes]
+        scale = [*fs_scale, *(c for _, c in self._cmd_hinge), PSF_TO_PA, 1.0]
+        return [n.get_double_value for n in nodes], scale
+
+    def position_setters(self) -> list:
+        """The bound setters of the surface positions the aerodynamics flies with (rad),
+        manifest order: ``write_positions_rad``'s nodes."""
+        return [n.set_double_value for n in self._surf["actuator_position_rad"]]
+
     def surface_positions_rad(self) -> list[float]:
         return [n.get_double_value() for n in self._surf["position_rad"]]
 

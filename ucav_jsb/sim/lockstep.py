@@ -18,7 +18,10 @@ point, marked incomplete.
 from __future__ import annotations
 
 import math
+import operator
+import struct
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,9 +40,11 @@ from ucav_jsb.units import DEG, RAD_TO_DEG
 from ucav_jsb.config.actuators import ActuatorParams
 from ucav_jsb.config.plant import Plant, surface_values
 
-from .actuator import ActuatorBank, load_actuator_params
-from .airframe import Airframe, AirframeError
-from .sensors import Sample, SensorSuite
+from .actuator import (B_STATE, ROW_ACTUATOR_POSITION, ROW_CURRENT, ROW_POSITION,
+                       ActuatorBank, bank_step_packed, load_actuator_params)
+from .airframe import JSBSIM_GAMMA, Airframe, AirframeError
+from .packed import pack, unpack, view1, view2
+from .sensors import N_FLIGHT, NOISE_BLOCK_SAMPLES, S_BUF, Sample, SensorSuite, sample_packed
 from .stepcontrol import FaultTruth, StepControl, end_fault, start_fault
 
 # Envelope the run must stay in; outside it the result is not physics we trust.
@@ -223,13 +228,12 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     # Active probing: the detector asks, the flight computer's command path adds the offset
     # to the control law's command before the servo loop sees it (None: commands untouched).
     probe = getattr(detector, "probe_rad", None)
-    cmd_probed = None
     with_alloc = scenario.control.allocation == "wls"
     cols = column_names(with_det, surfaces, with_alloc)
     n_rows = n_steps // stride + 1
     n_s = len(surfaces)
     # Raw record, one row per output sample, in the block layout of results.columns that the
-    # recording kernel fills with plain copies (SI, radians); reordered and converted to the
+    # step kernel fills with plain copies (SI, radians); reordered and converted to the
     # documented columns once at the end.
     raw = np.full((n_rows, raw_width(with_det, surfaces)), np.nan)
     # the allocator's columns, beside the kernel's row (ALLOCATION_SIGNALS' blocks)
@@ -239,14 +243,31 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     # (its arrays are reused buffers; a mapping returned again is not looked up again).
     det_rows = tuple(np.full(n_s, np.nan) for _ in DETECTOR_SIGNALS)
     det_seen = None
-    sp_buf = np.zeros(4)
-    row = 0
+    det_offset = raw_width(False, surfaces)  # the detector's blocks follow the others
 
-    # One buffer for the per-step read: commands (rad) then hinge moments (N m).
-    cmd_hinge = np.array(af.read_surfaces())
-    cmd = cmd_hinge[:n_s]
-    hinge = cmd_hinge[n_s:]
-    fstate = np.array(af.flight_state())
+    # The property nodes read every step, held once (bound getters), and the lockstep's own
+    # arrays in one buffer for the step kernel (see _step_kernel).
+    getters, in_scale = af.step_inputs()
+    setters = af.position_setters()
+    lk = _LockstepArrays(n_s, in_scale, dt, n_steps, stride, sensors.steps_per_sample,
+                         probe is not None)
+    kernel_bank = isinstance(bank, ActuatorBank)
+    arena, (bank_part, sensors_part, lk_part, raw) = pack(
+        [bank._buf if kernel_bank else _NO_BANK, sensors._packed, lk.buf, raw])
+    if kernel_bank:
+        bank.move_to(bank_part)
+    sensors.move_to(sensors_part)
+    lk.move_to(lk_part)
+    inputs, fstate, cmd, hinge = lk.inputs, lk.flight_state, lk.command, lk.hinge
+    inputs[:] = [g() for g in getters]
+    _step_kernel(arena, 0, _CONVERT)
+    lk.setpoints[0] = sp["pitch_deg"] * DEG
+    lk.setpoints[1] = sp["roll_deg"] * DEG
+    lk.setpoints[2] = sp["heading_deg"] * DEG
+    lk.setpoints[3] = sp["airspeed_mps"]
+    pitch_sp, roll_sp, head_sp, speed_sp = lk.setpoints
+    sp_by_step = lk.setpoints.T
+    lk.copy_bank(bank)
     # The flight computer's allocator (control.allocation wls) sits between the control
     # law's command and everything downstream of it; None flies the aircraft's mixer.
     fc = _flight_computer(scenario, design_params, dt, cmd) if with_alloc else None
@@ -255,108 +276,136 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     law = (_generic_law(scenario, design_params, sensors, af, trim, pos0)
            if scenario.control.law == "generic" else None)
     sample = None
-    sample_cur = np.full(n_s, np.nan)
-    sample_pos = np.full(n_s, np.nan)
+    sample_cur = sensors._sample.current_a
+    sample_pos = sensors._sample.position_rad
     error = None
     error_time = None
     left_envelope = False
     next_dmg = 0
     next_dmg_k = damage[0][0] if damage else n_steps + 1
-    read_surfaces = af.read_surfaces
     # constant setpoints are written once, not every step
-    varying_sp = any(min(v) != max(v) for v in (pitch_sp, roll_sp, head_sp, speed_sp))
-    write_pos = af.write_positions_rad
+    varying_sp = any(float(v.min()) != float(v.max()) for v in lk.setpoints)
     set_sp = af.set_setpoints
-    run = af.run
-    read_fs = af.flight_state
-    read_pitot = af.pitot_pa
+    run = af.fdm.run
     per_sample = sensors.steps_per_sample
+    step = _step_kernel
+    call = operator.call
+    # the readings go straight into the kernel's buffer as doubles (numpy's assignment from
+    # a list converts element by element, several times slower)
+    read_inputs = struct.Struct(f"{len(getters)}d").pack_into
+    write_positions = deque(maxlen=0).extend  # runs the setters, keeps nothing
     progress_every = max(1, n_steps // 200)
     ctl = None if step_hook is None else StepControl(
         af, dt, n_steps, stride, cmd, bank, fstate, failure_true, events,
         (pitch_sp, roll_sp, head_sp), truth)
+    # Python work inside a step: between the sample and the record (the flight computer, the
+    # detector, a watcher), and between the record and the actuators (the hook, the bench)
+    consumers = (fc is not None or detector is not None or on_sample is not None
+                 or law is not None)
+    between = ctl is not None or not kernel_bank
+    first_phase = _SAMPLE if consumers else _SAMPLE | _RECORD
+    next_block_k = 0
     k = 0
     try:
         for k in range(n_steps + 1):
-            # 4. (for the state reached at the end of the previous step, and the initial one)
-            fs = read_fs()
-            fstate[:] = fs
-            # commands and hinge moments of the same state (read once, used by the recorder
-            # and by the actuators below)
-            cmd_hinge[:] = read_surfaces()
-            # the potentiometer sits on the gear output (it reads the surface unless it floats)
-            sample = sensors.sample(k, bank.current_a, bank.actuator_position_rad, fstate,
-                                    read_pitot() if k % per_sample == 0 else None)
-            if sample is not None:
-                sample_cur = sample.current_a
-                sample_pos = sample.position_rad
-            if law is not None:
-                law.step(cmd, sample)
-            if fc is not None:
-                fc.step(k, cmd, sample)
-            det_out = detector.update(sample, cmd) if (detector is not None
-                                                        and sample is not None) else None
-            if fc is not None and det_out is not None:
-                fc.diagnose(k, det_out)
-            if on_sample is not None and sample is not None:
-                on_sample(sample, det_out)
-            if k % stride == 0:
-                sp_buf[0] = pitch_sp[k]
-                sp_buf[1] = roll_sp[k]
-                sp_buf[2] = head_sp[k]
-                sp_buf[3] = speed_sp[k]
-                if det_out is not None and det_out is not det_seen:
-                    det_seen = det_out
-                    det_rows = tuple(det_out[key] for key in DETECTOR_KEYS)
-                _record(raw[row], k * dt, cmd, bank.position_rad, sample_pos, sample_cur,
-                        bank.current_a, hinge, failure_true, kind_true, fstate, sp_buf,
-                        det_rows)
-                if raw_alloc is not None:
-                    raw_alloc[row, :n_s] = fc.u_law
-                    raw_alloc[row, n_s:] = fc.effectiveness_used
-                row += 1
-                # Checked at the output rate: a NaN or an excursion is caught within a stride.
-                if not (math.isfinite(fs[0]) and math.isfinite(fs[1]) and math.isfinite(fs[2])):
-                    raise RunFailure(f"the flight state became NaN at t = {k * dt:.3f} s",
-                                     k * dt)
-                _check_envelope(fs, k * dt)
-            if ctl is not None:
-                ctl.k = k
-                ctl.detector_outputs = det_out
-                if sample is not None:
-                    ctl.sample_current_a = sample_cur
-                    ctl.sample_position_rad = sample_pos
-                if step_hook(ctl):
-                    break
-            if k == n_steps:
-                break
-            # 1. setpoints, damage
-            if varying_sp or k == 0:
-                set_sp(pitch_sp[k], roll_sp[k], head_sp[k], speed_sp[k])
-            while k >= next_dmg_k:
-                _, _, _, ev, starts = damage[next_dmg]
-                if starts:
-                    start_fault(af, bank, truth, events, ev)
-                else:
-                    end_fault(af, bank, truth, ev)
-                if truth_fc is not None:
-                    truth_fc.truth_event(k * dt, surfaces.index(ev.surface), ev.kind, starts,
-                                         getattr(ev, "failure_rate", 0.0),
-                                         getattr(ev, "torque_constant_scale", 1.0))
-                if ev.kind == "floating":
-                    floating += 1 if starts else -1
-                next_dmg += 1
-                next_dmg_k = damage[next_dmg][0] if next_dmg < len(damage) else n_steps + 1
-            # 2. actuators
-            if probe is not None:
-                cmd_probed = np.add(cmd, probe, out=cmd_probed)
-            servo_cmd = cmd if probe is None else cmd_probed
-            if floating:
-                af.hinge_damping_nm_s(damping)
-                bank.step(servo_cmd, hinge, damping)
+            # 4. (for the state reached at the end of the previous step, and the initial one):
+            # flight state, commands and hinge moments, pressures, all of one state
+            read_inputs(inputs, 0, *map(call, getters))
+            if k >= next_block_k:
+                next_block_k = sensors.prepare(k)
+            last = k == n_steps
+            damage_now = k >= next_dmg_k
+            if floating and not consumers and not between and not damage_now:
+                af.hinge_damping_nm_s(bank._damping)
+            phases = first_phase
+            if not (consumers or between or damage_now or last):
+                phases |= _ACTUATE
+            # the sensors sample (the potentiometer sits on the gear output: it reads the
+            # surface unless it floats), and without Python consumers the record and the
+            # actuators follow in the same call
+            status = step(arena, k, phases)
+            if consumers:
+                sample = sensors.sample_at(k) if k % per_sample == 0 else None
+                if law is not None:
+                    law.step(cmd, sample)
+                if fc is not None:
+                    fc.step(k, cmd, sample)
+                det_out = detector.update(sample, cmd) if (detector is not None
+                                                            and sample is not None) else None
+                if fc is not None and det_out is not None:
+                    fc.diagnose(k, det_out)
+                if on_sample is not None and sample is not None:
+                    on_sample(sample, det_out)
+                if k % stride == 0:
+                    row = k // stride
+                    if with_det:
+                        if det_out is not None and det_out is not det_seen:
+                            det_seen = det_out
+                            det_rows = tuple(det_out[key] for key in DETECTOR_KEYS)
+                        _record_detector(raw[row], det_offset, det_rows)
+                    if raw_alloc is not None:
+                        raw_alloc[row, :n_s] = fc.u_law
+                        raw_alloc[row, n_s:] = fc.effectiveness_used
+                if probe is not None:
+                    np.copyto(lk.probe, probe)
+                phases = _RECORD
+                if not (between or damage_now or last):
+                    if floating:
+                        af.hinge_damping_nm_s(bank._damping)
+                    phases |= _ACTUATE
+                status = step(arena, k, phases)
             else:
-                bank.step(servo_cmd, hinge)
-            write_pos(bank.position_rad)
+                det_out = None
+            if status:
+                _fail(status, fstate, k * dt)
+            if between or damage_now or last:
+                if ctl is not None:
+                    if not consumers:
+                        sample = sensors.sample_at(k) if k % per_sample == 0 else None
+                    ctl.k = k
+                    ctl.detector_outputs = det_out
+                    if sample is not None:
+                        ctl.sample_current_a = sample_cur
+                        ctl.sample_position_rad = sample_pos
+                    if step_hook(ctl):
+                        break
+                if last:
+                    break
+                # 1. damage
+                while k >= next_dmg_k:
+                    _, _, _, ev, starts = damage[next_dmg]
+                    if starts:
+                        start_fault(af, bank, truth, events, ev)
+                    else:
+                        end_fault(af, bank, truth, ev)
+                    if truth_fc is not None:
+                        truth_fc.truth_event(k * dt, surfaces.index(ev.surface), ev.kind,
+                                             starts, getattr(ev, "failure_rate", 0.0),
+                                             getattr(ev, "torque_constant_scale", 1.0))
+                    if ev.kind == "floating":
+                        floating += 1 if starts else -1
+                    next_dmg += 1
+                    next_dmg_k = damage[next_dmg][0] if next_dmg < len(damage) else n_steps + 1
+                lk.failure_true[:] = failure_true
+                lk.kind_true[:] = kind_true
+                # 2. actuators
+                if kernel_bank:
+                    if floating:
+                        af.hinge_damping_nm_s(bank._damping)
+                    step(arena, k, _ACTUATE)
+                else:
+                    servo_cmd = cmd if probe is None else cmd + lk.probe
+                    if floating:
+                        af.hinge_damping_nm_s(damping)
+                        bank.step(servo_cmd, hinge, damping)
+                    else:
+                        bank.step(servo_cmd, hinge)
+                    lk.copy_bank(bank)
+            # 1. setpoints (JSBSim reads them in its step)
+            if varying_sp or k == 0:
+                set_sp(*sp_by_step[k].tolist())
+            # positions back to the aerodynamics
+            write_positions(map(call, setters, lk.position.tolist()))
             # 3. JSBSim
             run()
             if progress is not None and k % progress_every == 0:
@@ -372,7 +421,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     idx, scale = raw_index_and_scale(with_det, surfaces, with_alloc)
     if raw_alloc is not None:
         raw = np.hstack([raw, raw_alloc])
-    rec = raw[:row][:, idx] * np.array(scale)
+    rec = raw[:lk.rows_recorded()][:, idx] * np.array(scale)
     wall = time.perf_counter() - wall0
     trim_d = trim.as_dict()
     return Flight(
@@ -433,29 +482,189 @@ def _generic_law(scenario: Scenario, design: list[ActuatorParams], sensors: Sens
                             FT_TO_M)
 
 
-@njit(cache=True, nogil=True)
+class _LockstepArrays:
+    """The lockstep's own arrays in one buffer (``ucav_jsb.sim.packed``), as views by name:
+    the step's property readings (``inputs``, the order of ``Airframe.step_inputs``) and
+    their factors to SI, the flight state, commands and hinge moments in SI, the true
+    pressures, the actuators' outputs the sensors and the record read, the true faults, the
+    probe's offset, the setpoints of every step (pitch, roll, heading rad; airspeed m/s) and
+    the scalars the kernel needs (``_P_*``)."""
+
+    def __init__(self, n_s: int, in_scale: list[float], dt_s: float, n_steps: int,
+                 stride: int, steps_per_sample: int, probing: bool) -> None:
+        par = np.zeros(_N_PAR)
+        par[_P_DT] = dt_s
+        par[_P_STRIDE] = stride
+        par[_P_STEPS_PER_SAMPLE] = steps_per_sample
+        par[_P_PROBING] = 1.0 if probing else 0.0
+        for j, key in enumerate(ENVELOPE_KEYS):
+            par[_P_ENVELOPE + 2 * j: _P_ENVELOPE + 2 * j + 2] = ENVELOPE[key]
+        buf, _ = pack([np.zeros(len(in_scale)), in_scale, np.zeros(N_FLIGHT), np.zeros(n_s),
+                       np.zeros(n_s), np.zeros(2), np.zeros(n_s), np.zeros(n_s), np.zeros(n_s),
+                       np.zeros(n_s), np.zeros(n_s), np.zeros(n_s), np.zeros(n_s),
+                       np.zeros((4, n_steps + 1)), par])
+        self.move_to(buf)
+
+    def move_to(self, buf: np.ndarray) -> None:
+        """Keep the arrays in ``buf`` from now on, a copy of the packed buffer."""
+        self.buf = buf
+        (self.inputs, self.in_scale, self.flight_state, self.command, self.hinge, self.pitot,
+         self.position, self.actuator_position, self.current, self.failure_true,
+         self.kind_true, self.probe, self.servo, self.setpoints,
+         self.par) = unpack(buf, _N_SLOTS)
+
+    def copy_bank(self, bank: Any) -> None:
+        """The actuators' outputs after a step the kernel did not take (a bench's)."""
+        self.position[:] = bank.position_rad
+        self.actuator_position[:] = bank.actuator_position_rad
+        self.current[:] = bank.current_a
+
+    def rows_recorded(self) -> int:
+        return int(self.par[_P_ROWS])
+
+
+# the lockstep's buffer's slots, in the order _LockstepArrays packs them
+(_L_INPUTS, _L_IN_SCALE, _L_FLIGHT, _L_COMMAND, _L_HINGE, _L_PITOT, _L_POSITION,
+ _L_ACTUATOR_POSITION, _L_CURRENT, _L_FAILURE, _L_KIND, _L_PROBE, _L_SERVO, _L_SETPOINTS,
+ _L_PAR) = range(15)
+_N_SLOTS = 15
+# the one buffer the step kernel takes: the bank's (a placeholder when a bench steps the
+# surface), the sensor suite's, the lockstep's own and the raw record
+_M_BANK, _M_SENSORS, _M_LOCKSTEP, _M_RECORD = range(4)
+# its scalars: the step [s], the record's stride, steps per sample, whether the servos'
+# command is probed, the rows recorded so far, then ENVELOPE's bounds (low, high per key,
+# ENVELOPE_KEYS order)
+_P_DT, _P_STRIDE, _P_STEPS_PER_SAMPLE, _P_PROBING, _P_ROWS, _P_ENVELOPE = range(6)
+ENVELOPE_KEYS = ("altitude_m", "airspeed_mps", "alpha_deg", "beta_deg")
+_N_PAR = _P_ENVELOPE + 2 * len(ENVELOPE_KEYS)
+# the step kernel's phases: readings to SI; the sample; the record and the envelope check;
+# the actuators' step
+_CONVERT, _SAMPLE, _RECORD, _ACTUATE = 1, 2, 4, 8
+# what the kernel returns: the step went on; the flight state became NaN; it left ENVELOPE
+_OK, _NAN, _LEFT = 0, 1, 2
+_NO_BANK = np.zeros(1)  # the bank argument of a step the kernel takes no actuator step in
+_JIT = {"cache": True, "nogil": True}
+
+
+@njit(**_JIT)
+def _total_over_static(mach, gamma):
+    """``ucav_jsb.sim.airframe.pitot_total_ratio``, compiled (the same expression)."""
+    m2 = mach * mach
+    if mach <= 1.0:
+        return (1.0 + 0.5 * (gamma - 1.0) * m2) ** (gamma / (gamma - 1.0))
+    behind = ((gamma + 1.0) ** 2 * m2 / (4.0 * gamma * m2 - 2.0 * (gamma - 1.0))) \
+        ** (gamma / (gamma - 1.0))
+    return behind * (1.0 - gamma + 2.0 * gamma * m2) / (gamma + 1.0)
+
+
+@njit(**_JIT, inline="always")
 def _put(r, o, blk):
     for j in range(blk.shape[0]):
         r[o + j] = blk[j]
     return o + blk.shape[0]
 
 
-@njit(cache=True, nogil=True)
-def _record(r, t, cmd, pos, pos_meas, cur_meas, cur_true, hinge, fail, kind, fs, sp, det):
-    r[0] = t
-    o = _put(r, 1, cmd)
-    o = _put(r, o, pos)
-    o = _put(r, o, pos_meas)
-    o = _put(r, o, cur_meas)
-    o = _put(r, o, cur_true)
-    o = _put(r, o, hinge)
-    o = _put(r, o, fail)
-    o = _put(r, o, kind)
-    o = _put(r, o, fs)
-    o = _put(r, o, sp)
-    if r.shape[0] > o:
-        for blk in literal_unroll(det):
-            o = _put(r, o, blk)
+@njit(**_JIT, inline="always")
+def _convert(lbuf):
+    """The step's property readings into SI: flight state, commands, hinge moments."""
+    raw_in = view1(lbuf, _L_INPUTS)
+    scale = view1(lbuf, _L_IN_SCALE)
+    o = 0
+    for out in (view1(lbuf, _L_FLIGHT), view1(lbuf, _L_COMMAND), view1(lbuf, _L_HINGE)):
+        for j in range(out.shape[0]):
+            out[j] = raw_in[o + j] * scale[o + j]
+        o += out.shape[0]
+    return o
+
+
+@njit(**_JIT, inline="always")
+def _outside(lbuf, fs):
+    """_NAN, _LEFT or _OK for the flight state ``fs`` (the checks of _check_envelope)."""
+    if not (math.isfinite(fs[0]) and math.isfinite(fs[1]) and math.isfinite(fs[2])):
+        return _NAN
+    par = view1(lbuf, _L_PAR)
+    values = (fs[0], fs[1], fs[2] * RAD_TO_DEG, fs[3] * RAD_TO_DEG)
+    for j in range(4):
+        if not par[_P_ENVELOPE + 2 * j] <= values[j] <= par[_P_ENVELOPE + 2 * j + 1]:
+            return _LEFT
+    return _OK
+
+
+@njit(**_JIT)
+def _step_kernel(arena, k, phases):
+    """The lockstep's step ``k``, as far as ``phases`` say (the module docstring's order):
+    the property readings to SI; the sample, when one is due (``SensorSuite.prepare`` made
+    its noise ready); the record row, every stride, and the NaN and envelope check on it; the
+    actuators' step on the command (plus the probe's offset) and the hinge moments, their
+    outputs kept for the next step. Returns _OK, or _NAN / _LEFT (then no actuator step).
+    ``arena``: the buffers of _M_BANK .. _M_RECORD, packed."""
+    bank_buf = view1(arena, _M_BANK)
+    sbuf = view1(arena, _M_SENSORS)
+    lbuf = view1(arena, _M_LOCKSTEP)
+    par = view1(lbuf, _L_PAR)
+    fs = view1(lbuf, _L_FLIGHT)
+    cmd = view1(lbuf, _L_COMMAND)
+    hinge = view1(lbuf, _L_HINGE)
+    if phases & (_CONVERT | _SAMPLE):
+        o = _convert(lbuf)
+        per = int(par[_P_STEPS_PER_SAMPLE])
+        if phases & _SAMPLE and k % per == 0:
+            raw_in = view1(lbuf, _L_INPUTS)
+            pitot = view1(lbuf, _L_PITOT)
+            pitot[0] = raw_in[o] * view1(lbuf, _L_IN_SCALE)[o]
+            pitot[1] = pitot[0] * _total_over_static(raw_in[o + 1], JSBSIM_GAMMA)
+            row = (k // per) % NOISE_BLOCK_SAMPLES
+            sample_packed(sbuf, view1(lbuf, _L_CURRENT), view1(lbuf, _L_ACTUATOR_POSITION), fs,
+                          pitot[0], pitot[1], True, row)
+    if phases & _RECORD:
+        stride = int(par[_P_STRIDE])
+        if k % stride == 0:
+            row = k // stride
+            r = view2(arena, _M_RECORD)[row]
+            n_s = cmd.shape[0]
+            measured = view1(sbuf, S_BUF)
+            r[0] = k * par[_P_DT]
+            o = _put(r, 1, cmd)
+            o = _put(r, o, view1(lbuf, _L_POSITION))
+            o = _put(r, o, measured[n_s:2 * n_s])
+            o = _put(r, o, measured[:n_s])
+            o = _put(r, o, view1(lbuf, _L_CURRENT))
+            o = _put(r, o, hinge)
+            o = _put(r, o, view1(lbuf, _L_FAILURE))
+            o = _put(r, o, view1(lbuf, _L_KIND))
+            o = _put(r, o, fs)
+            o = _put(r, o, view2(lbuf, _L_SETPOINTS)[:, k])
+            par[_P_ROWS] = row + 1
+            status = _outside(lbuf, fs)
+            if status != _OK:
+                return status
+    if phases & _ACTUATE:
+        servo = cmd
+        if par[_P_PROBING] != 0.0:
+            servo = view1(lbuf, _L_SERVO)
+            probe = view1(lbuf, _L_PROBE)
+            for j in range(cmd.shape[0]):
+                servo[j] = cmd[j] + probe[j]
+        bank_step_packed(bank_buf, servo, hinge)
+        st = view2(bank_buf, B_STATE)
+        view1(lbuf, _L_POSITION)[:] = st[ROW_POSITION]
+        view1(lbuf, _L_ACTUATOR_POSITION)[:] = st[ROW_ACTUATOR_POSITION]
+        view1(lbuf, _L_CURRENT)[:] = st[ROW_CURRENT]
+    return _OK
+
+
+@njit(**_JIT)
+def _record_detector(r, o, det):
+    """The detector's blocks of a record row, from ``o`` on (DETECTOR_KEYS order)."""
+    for blk in literal_unroll(det):
+        o = _put(r, o, blk)
+
+
+def _fail(status: int, fs: np.ndarray, t: float) -> None:
+    if status == _NAN:
+        raise RunFailure(f"the flight state became NaN at t = {t:.3f} s", t)
+    _check_envelope(fs.tolist(), t)
+    raise RunFailure(f"left the envelope at t = {t:.3f} s", t, left_envelope=True)
 
 
 def _check_envelope(fs: list[float], t: float) -> None:

@@ -66,8 +66,9 @@ constant bias one ``standard_normal(3)`` of ``spawn_key=(GYRO_BIAS_TAG,)``. Its 
 at sample m sums every increment before it, so its blocks are made in order (a block asked
 for out of order is made after the ones before it): still a function of (seed, m) alone.
 
-The hot path does no rng call and allocates no array: it runs ~10 small in-place ufuncs on
-preallocated buffers. **The returned Sample and its arrays are reused buffers owned by the
+The hot path does no rng call and allocates no array: it is one compiled call
+(``sample_packed``) on the suite's preallocated buffers, which the lockstep's own step kernel
+makes itself. **The returned Sample and its arrays are reused buffers owned by the
 suite and overwritten by the next due sample** (the arrays are read-only views). Call
 :meth:`Sample.copy` to keep one.
 """
@@ -83,6 +84,8 @@ from numba import njit
 from ucav_jsb.config.sensors import SensorConfig, lsb_v
 from ucav_jsb.fields import require_positive
 from ucav_jsb.config.plant import CurrentSensorDeparture, PotentiometerDeparture
+
+from .packed import pack, unpack, view1, view2
 
 __all__ = ["FLIGHT_STATE_FIELDS", "GYRO_FIELDS", "NOISE_BLOCK_SAMPLES", "PITOT_FIELDS",
            "GyroModel", "Sample",
@@ -104,7 +107,7 @@ FLIGHT_STATE_FIELDS: tuple[str, ...] = (
 PITOT_FIELDS: tuple[str, ...] = ("static_pressure_pa", "total_pressure_pa")
 GYRO_FIELDS: tuple[str, ...] = ("p_rad_s", "q_rad_s", "r_rad_s")
 # where the true body rates sit in the flight state
-_RATES = slice(FLIGHT_STATE_FIELDS.index("p_rad_s"), FLIGHT_STATE_FIELDS.index("r_rad_s") + 1)
+_RATE0 = FLIGHT_STATE_FIELDS.index("p_rad_s")
 
 N_FLIGHT: int = len(FLIGHT_STATE_FIELDS)
 # Channel layout of the noise block and the working buffer: currents, positions, flight state.
@@ -335,34 +338,46 @@ class SensorSuite:
         gain = np.concatenate([np.full(n_s, cd.gain), np.full(n_s, pd.gain)])
         offset = np.concatenate([np.full(n_s, cd.offset_a),
                                  np.full(n_s, pd.offset_deg * _DEG)])
-        self._consts = np.vstack([self._in_scale * gain, self._out_scale, self._code_lo,
-                                  self._code_hi, offset * self._in_scale])
-        self._noise = np.empty((NOISE_BLOCK_SAMPLES, n_ch), dtype=np.float64)
+        consts = np.vstack([self._in_scale * gain, self._out_scale, self._code_lo,
+                            self._code_hi, offset * self._in_scale])
         self._block_index = -1  # no block generated yet
+        pit = config.pitot
+        self._pitot_sigma = pit.sigma_pa()
+        self._pitot_block_index = -1
+        # exact discretisation of the lag at the sample period for an input held over it
+        period_s = self.steps_per_sample * self.dt_s
+        pitot_gain = 1.0 if pit.lag_s == 0.0 else -math.expm1(-period_s / pit.lag_s)
+        self.gyro = GyroModel(config.gyro, period_s, config.seed)
+        n_p, n_g = len(PITOT_FIELDS), len(GYRO_FIELDS)
+        # Every array the sample kernel reads or writes, in one buffer (ucav_jsb.sim.packed):
+        # the lockstep's step kernel takes it as one argument. The pitot lag's state starts
+        # unset (its first sample settles it on its input).
+        par = np.zeros(N_PAR)
+        par[P_STEPS_PER_SAMPLE] = self.steps_per_sample
+        par[P_PITOT_GAIN] = pitot_gain
+        packed, _ = pack([np.zeros(n_ch), consts, np.zeros((NOISE_BLOCK_SAMPLES, n_ch)),
+                          np.zeros((NOISE_BLOCK_SAMPLES, n_p)), np.full(n_p, np.nan),
+                          np.zeros(N_PITOT_STATE), self.gyro.block(0), np.zeros(n_g), par])
+        self._gyro_block_index = 0
+        self.move_to(packed)
 
-        # Working buffer and its views: writeable ones for the suite, read-only ones for Sample.
-        self._buf = np.zeros(n_ch, dtype=np.float64)
+    def move_to(self, packed: np.ndarray) -> None:
+        """Keep the suite's arrays in ``packed`` from now on: a copy of its packed buffer (the
+        lockstep moves it into the one buffer its step kernel takes)."""
+        self._packed = packed
+        (self._buf, self._consts, self._noise, self._pitot_noise, self._pitot_buf,
+         self._pitot_state, self._gyro_error, self._gyro_buf, self._par) = unpack(packed, N_SLOTS)
+        n_s = self.travel_rad.shape[0]
+        n_q = 2 * n_s
+        # Views of the working buffer: writeable ones for the suite, read-only ones for Sample.
         self._w_cur = self._buf[:n_s]
         self._w_pos = self._buf[n_s:n_q]
         self._w_q = self._buf[:n_q]
         self._w_flight = self._buf[n_q:]
         ro = self._buf.view()
         ro.flags.writeable = False
-        pit = config.pitot
-        self._pitot_sigma = pit.sigma_pa()
-        self._pitot_noise = np.empty((NOISE_BLOCK_SAMPLES, len(PITOT_FIELDS)), dtype=np.float64)
-        self._pitot_block_index = -1
-        # exact discretisation of the lag at the sample period for an input held over it
-        period_s = self.steps_per_sample * self.dt_s
-        self._pitot_gain = 1.0 if pit.lag_s == 0.0 else -math.expm1(-period_s / pit.lag_s)
-        self._pitot_state: list[float] | None = None  # the lag starts settled on its input
-        self._pitot_buf = np.full(len(PITOT_FIELDS), np.nan)
         pro = self._pitot_buf.view()
         pro.flags.writeable = False
-        self.gyro = GyroModel(config.gyro, period_s, config.seed)
-        self._gyro_error = self.gyro.block(0)
-        self._gyro_block_index = 0
-        self._gyro_buf = np.zeros(len(GYRO_FIELDS))
         gro = self._gyro_buf.view()
         gro.flags.writeable = False
         self._sample = Sample(
@@ -390,23 +405,29 @@ class SensorSuite:
         self._pitot_noise *= self._pitot_sigma
         self._pitot_block_index = block_index
 
-    def _measure_pitot(self, block: int, row: int, pitot_pa) -> None:
-        if pitot_pa is None:
-            self._pitot_buf[:] = np.nan
-            return
-        ps, pt = float(pitot_pa[0]), float(pitot_pa[1])
-        st = self._pitot_state
-        if st is None:
-            st = self._pitot_state = [ps, pt]
-        else:
-            g = self._pitot_gain
-            st[0] += g * (ps - st[0])
-            st[1] += g * (pt - st[1])
+    def prepare(self, step_index: int) -> int:
+        """Make the noise of the sample at ``step_index`` ready (its blocks of every stream);
+        returns the first step whose sample needs other blocks. For a caller that runs the
+        sample kernel itself (the lockstep's step kernel, ``sample_packed``)."""
+        block = (step_index // self.steps_per_sample) // NOISE_BLOCK_SAMPLES
+        self._prepare_blocks(block)
+        return (block + 1) * NOISE_BLOCK_SAMPLES * self.steps_per_sample
+
+    def _prepare_blocks(self, block: int) -> None:
+        if block != self._block_index:
+            self._load_block(block)
         if block != self._pitot_block_index:
             self._load_pitot_block(block)
-        noise = self._pitot_noise[row]
-        self._pitot_buf[0] = st[0] + noise[0]
-        self._pitot_buf[1] = st[1] + noise[1]
+        if block != self._gyro_block_index:
+            self._gyro_error[:] = self.gyro.block(block)
+            self._gyro_block_index = block
+
+    def sample_at(self, step_index: int) -> Sample:
+        """The suite's Sample, stamped with the time of ``step_index``, after the sample
+        kernel measured it."""
+        s = self._sample
+        s.time_s = step_index * self.dt_s
+        return s
 
     # -- per step ------------------------------------------------------------------------
 
@@ -436,16 +457,54 @@ class SensorSuite:
         if rem:
             return None
         block, row = divmod(m, NOISE_BLOCK_SAMPLES)
-        if block != self._block_index:
-            self._load_block(block)
-        _measure(self._buf, current_a, position_rad, flight_state, self._noise, row,
-                 self._consts)
-        self._measure_pitot(block, row, pitot_pa)
-        if block != self._gyro_block_index:
-            self._gyro_error = self.gyro.block(block)
-            self._gyro_block_index = block
-        np.add(flight_state[_RATES], self._gyro_error[row], out=self._gyro_buf)
+        self._prepare_blocks(block)
+        if pitot_pa is None:
+            sample_packed(self._packed, current_a, position_rad, flight_state, math.nan,
+                          math.nan, False, row)
+        else:
+            sample_packed(self._packed, current_a, position_rad, flight_state,
+                          float(pitot_pa[0]), float(pitot_pa[1]), True, row)
+        return self.sample_at(step_index)
 
-        s = self._sample
-        s.time_s = step_index * self.dt_s
-        return s
+
+# The suite's buffer's slots, in the order SensorSuite packs them; its scalar parameters and
+# the pitot lag's state, by name.
+(S_BUF, S_CONSTS, S_NOISE, S_PITOT_NOISE, S_PITOT_BUF, S_PITOT_STATE, S_GYRO_ERROR,
+ S_GYRO_BUF, S_PAR) = range(9)
+N_SLOTS = 9
+P_STEPS_PER_SAMPLE, P_PITOT_GAIN = range(2)
+N_PAR = 2
+PITOT_SET, PITOT_STATIC, PITOT_TOTAL = range(3)  # whether the lag has a state yet, its state
+N_PITOT_STATE = 3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def sample_packed(sbuf, current_a, position_rad, flight_state, static_pa, total_pa,
+                  has_pitot, row):
+    """One sample into the suite's packed buffer: the quantised channels and the flight state
+    (``_measure``), the pitot-static pressures through their lag plus noise (NaN when
+    ``has_pitot`` is False; the lag then keeps its state) and the gyro's rates, all from
+    noise row ``row`` of the blocks ``SensorSuite.prepare`` made ready."""
+    _measure(view1(sbuf, S_BUF), current_a, position_rad, flight_state, view2(sbuf, S_NOISE),
+             row, view2(sbuf, S_CONSTS))
+    pitot = view1(sbuf, S_PITOT_BUF)
+    if has_pitot:
+        st = view1(sbuf, S_PITOT_STATE)
+        if st[PITOT_SET] == 0.0:
+            st[PITOT_SET] = 1.0
+            st[PITOT_STATIC] = static_pa
+            st[PITOT_TOTAL] = total_pa
+        else:
+            g = view1(sbuf, S_PAR)[P_PITOT_GAIN]
+            st[PITOT_STATIC] += g * (static_pa - st[PITOT_STATIC])
+            st[PITOT_TOTAL] += g * (total_pa - st[PITOT_TOTAL])
+        noise = view2(sbuf, S_PITOT_NOISE)[row]
+        pitot[0] = st[PITOT_STATIC] + noise[0]
+        pitot[1] = st[PITOT_TOTAL] + noise[1]
+    else:
+        pitot[0] = math.nan
+        pitot[1] = math.nan
+    gyro = view1(sbuf, S_GYRO_BUF)
+    err = view2(sbuf, S_GYRO_ERROR)[row]
+    for j in range(gyro.shape[0]):
+        gyro[j] = flight_state[_RATE0 + j] + err[j]
