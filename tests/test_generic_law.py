@@ -202,3 +202,36 @@ def test_shipped_a4_is_what_derive_a4_writes() -> None:
     head = (A4 / "A4.xml").read_text()[:2000]
     assert "GNU Lesser General Public License 2.1" in head
     assert "GNU LESSER GENERAL PUBLIC LICENSE" in (A4 / "LICENSE-JSBSim.txt").read_text()
+
+
+def test_generic_law_through_the_reconfiguring_allocator() -> None:
+    """The generic law's command re-allocated by the flight computer (allocation wls,
+    reconfigure truth): 80 % of elevator_left lost at 3 s, the flight holds pitch within
+    0.5 deg and the allocation logs the loss at the fault."""
+    d = {**LEVEL, "control": {"law": "generic", "allocation": "wls", "reconfigure": "truth"},
+         "detector": {"method": "none"},
+         "damage": [{"at_s": 3.0, "surface": "elevator_left", "failure_rate": 0.8}]}
+    res = ucav_jsb.simulate(ucav_jsb.load_scenario(d))
+    ts = res.timeseries
+    assert res.summary["completed"], res.summary["error"]
+    assert (ts["theta_deg"] - ts["pitch_cmd_deg"]).abs().max() < 0.5
+    assert [(r["surface"], r["failure_rate"]) for r in res.summary["reallocations"]] == [
+        ("elevator_left", pytest.approx(0.8))]
+
+
+def test_generic_law_on_an_aircraft_with_an_unmoved_axis_exits_2(tmp_path) -> None:
+    """The generic law allocates moments: an aircraft whose surfaces move no yaw (the ucav
+    without their yawing moments) is refused, naming control.law and the axis."""
+    import re
+    import shutil
+
+    craft = tmp_path / "ucav"
+    shutil.copytree(UCAV, craft)
+    xml = craft / "ucav.xml"
+    text, n = re.subn(r'<function name="aero/coefficient/Cn_(aileron_left|aileron_right|'
+                      r'rudder)">.*?</function>', "", xml.read_text(), flags=re.S)
+    assert n == 3
+    xml.write_text(text)
+    code, err = _validate(tmp_path, {**LEVEL, "aircraft": str(craft)})
+    line = next(ln for ln in err.splitlines() if ": control.law:" in ln)
+    assert code == 2 and "yaw" in line, err
