@@ -15,8 +15,8 @@ mixer's flights, and adds their ratio.
 
 ``--clock cpu`` times with this process's CPU time instead of the wall clock: on a machine
 shared with other work, the wall clock adds the waits for a core, which differ from one
-trial to the next far more than the loops do (the flights' time then includes their scoring,
-the same for both durations, so the difference still cancels it).
+trial to the next far more than the loops do; it times the lockstep's ``fly`` inside each
+``simulate``, as the wall clock figure (the flight's own ``wall_time_s``) does.
 
 Without ``--detector`` the lockstep is also flown with the robust detector (the default
 method), interleaved with the others, and its ratio to bare JSBSim is added
@@ -32,6 +32,7 @@ import argparse
 import os
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -40,6 +41,7 @@ from ucav_jsb.aircraft import aircraft_root  # noqa: E402
 from ucav_jsb.sim.airframe import Airframe  # noqa: E402
 from ucav_jsb.api import simulate  # noqa: E402
 from ucav_jsb.config.scenario import scenario_from_dict  # noqa: E402
+from ucav_jsb.sim import lockstep  # noqa: E402
 
 
 def scenario(duration_s: float, dt_s: float, detector: bool, method: str = "paper",
@@ -65,6 +67,30 @@ def bare_loop_s(n_steps: int, dt_s: float, clock=time.perf_counter) -> float:
     return clock() - t0
 
 
+@contextmanager
+def _fly_timed(clock):
+    """Times the lockstep's ``fly`` inside ``simulate`` with ``clock`` (the flight without
+    the scoring after it, whose cost grows with the record)."""
+    spent = [0.0]
+    if clock is None:
+        yield spent
+        return
+    orig = lockstep.fly
+
+    def timed(*a, **kw):
+        t0 = clock()
+        try:
+            return orig(*a, **kw)
+        finally:
+            spent[0] = clock() - t0
+
+    lockstep.fly = timed
+    try:
+        yield spent
+    finally:
+        lockstep.fly = orig
+
+
 def lockstep_loop_s(duration_s: float, dt_s: float, detector: bool,
                     method: str = "paper", control: dict | None = None,
                     clock=None) -> float:
@@ -72,9 +98,10 @@ def lockstep_loop_s(duration_s: float, dt_s: float, detector: bool,
     spent = []
     runs = []
     for d in (1.0, 1.0 + duration_s):
-        t0 = clock() if clock else 0.0
-        runs.append(simulate(scenario(d, dt_s, detector, method, control), detector=detector))
-        spent.append(clock() - t0 if clock else runs[-1].wall_time_s)
+        with _fly_timed(clock) as fly_s:
+            runs.append(simulate(scenario(d, dt_s, detector, method, control),
+                                 detector=detector))
+        spent.append(fly_s[0] if clock else runs[-1].wall_time_s)
     for r in runs:
         if not r.completed:
             raise SystemExit(f"benchmark run failed: {r.error}")
