@@ -113,16 +113,19 @@ def test_each_fused_output_is_the_one_its_rule_selects_from_the_two_methods(flig
     """The robust calibration (3 s) outlasts the first hit: the motion grades it, the
     current the second. The expected stream is built here from the references alone: at
     each sample, the current's outputs where its own flags say it resolves (observable, 3
-    sigma at most resolve_step) and the isolator's namings always, else the motion's where
-    it is observable; an output that changes nothing on its surface is none."""
+    sigma at most resolve_step, its calibration not suspect) and the isolator's namings
+    always, else the motion's where it is observable; an output that changes nothing on its
+    surface is none."""
     settings = {"robust": {"calibration_s": 3.0}}
     robust, r_rows = replay(flight, {"method": "robust", **settings})
     motion, m_rows = replay(flight, {"method": "motion", **settings})
     fused, f_rows = replay(flight, {"method": "fused", **settings})
     resolve = DetectorConfig(**settings).robust.resolve_step
     dt = flight[0].dt_s
+    suspect = r_rows.get("calibration_suspect", np.zeros_like(r_rows["observable"]))
     with np.errstate(invalid="ignore"):  # NaN 3 sigma: calibrating, does not resolve
-        current = (r_rows["observable"] > 0.0) & (r_rows["noise_3sigma"] <= resolve)
+        current = ((r_rows["observable"] > 0.0) & (r_rows["noise_3sigma"] <= resolve)
+                   & (suspect == 0.0))
     use_motion = ~current & (m_rows["observable"] > 0.0)
     np.testing.assert_array_equal(f_rows["authority"], use_motion.astype(float))
     held: dict[int, tuple[float, int]] = {}

@@ -14,9 +14,15 @@ every sample, each unchanged (the robust estimator with its fault isolator, the 
 estimator, each with its own acceptance and grading), and per surface one is the
 *authority*:
 
-    current  while the current resolves:   observable_c and 3 sigma_c <= resolve_step
+    current  while the current resolves:   observable_c and 3 sigma_c <= resolve_step,
+             and its calibration is not suspect (calibration_suspect)
     motion   else, while the motion is observable:   observable_m
     current  else (neither resolves; what the current says stands, as in method robust)
+
+A suspect calibration is the robust method's own finding (its calibrated slope at
+``calibration_bound``, its line off the design model beyond the model's stated uncertainty,
+or a step inside the calibration window: a hit before or during it); the motion has no
+calibration to absorb such a hit.
 
 The authority's graded outputs are the fused diagnosis; the other method's are not used
 (an output equal to what the fused diagnosis already holds on that surface is no change and
@@ -27,7 +33,7 @@ method only by a new accepted output of the authority, never by the switch itsel
 
 Why a selection and not a weighted mean. Two independent unbiased estimates of one quantity
 are best combined by weights inverse to their variances (the minimum-variance combination;
-Maybeck, *Stochastic Models, Estimation, and Control*, vol. 1, 1979, sec. 1.5), and where one
+Maybeck, *Stochastic Models, Estimation, and Control*, vol. 1, 1979, ch. 1), and where one
 variance is far below the other the combination is the better estimate alone. Here the two
 are graded by different acceptance rules (the robust method's change test and noise-sized
 acceptance, about 0.2 s; the paper's two windows on the motion estimate, 0.8 s at least),
@@ -64,13 +70,14 @@ _MODEL, _EST, _GRADE, _OBS, _NOISE = range(N_OUT)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _arbitrate(c_out, m_out, resolve_step, authority, out):
+def _arbitrate(c_out, c_suspect, m_out, resolve_step, authority, out):
     """Each surface's authority this sample (CURRENT or MOTION, see the module docstring)
     and the fused running outputs: the authority's estimate and 3 sigma, observable where
     either is, the current side's model current. The graded row is the caller's."""
     for i in range(c_out.shape[1]):
         # NaN (calibrating, unobservable) compares false: the current does not resolve
-        current_resolves = c_out[_OBS, i] > 0.0 and c_out[_NOISE, i] <= resolve_step
+        current_resolves = (c_out[_OBS, i] > 0.0 and c_out[_NOISE, i] <= resolve_step
+                            and c_suspect[i] == 0.0)
         use_motion = not current_resolves and m_out[_OBS, i] > 0.0
         authority[i] = MOTION if use_motion else CURRENT
         src = m_out if use_motion else c_out
@@ -92,6 +99,9 @@ class FusedDetector:
         self.motion = motion
         self.resolve_step = float(resolve_step)
         self._c_out = current.estimator._out
+        # the robust method's own flag of a suspect calibration, where it gives one
+        suspect = current.estimator.view.get("calibration_suspect")
+        self._c_suspect = np.zeros(n) if suspect is None else suspect
         self._m_out = motion._out
         self._out = np.full((N_OUT, n), np.nan)
         self._out[_GRADE] = 0.0
@@ -103,7 +113,7 @@ class FusedDetector:
         self.view = {"current_model_a": self._out[_MODEL], "failure_est": self._out[_EST],
                      "grade": self._out[_GRADE], "observable": self._out[_OBS],
                      "noise_3sigma": self._out[_NOISE], "fault_kind": self._kinds,
-                     "authority": self.authority}
+                     "calibration_suspect": self._c_suspect, "authority": self.authority}
 
     @classmethod
     def build(cls, config: DetectorConfig, onboard_model, motion_model,
@@ -139,7 +149,8 @@ class FusedDetector:
         current = self.current
         current.update(current_a, position_rad, command_rad, flight_state, pitot_pa)
         self.motion.update(position_rad, flight_state, gyro_rad_s, pitot_pa)
-        _arbitrate(self._c_out, self._m_out, self.resolve_step, self.authority, self._out)
+        _arbitrate(self._c_out, self._c_suspect, self._m_out, self.resolve_step,
+                   self.authority, self._out)
         if len(current._diagnoses) != self._seen_c or self.motion._n_events != self._seen_m:
             self._collect()
         return self.view
@@ -167,6 +178,11 @@ class FusedDetector:
         grade[i] = g
         self._kinds[i] = kind
         self._diagnoses.append((t, i, v, g, kind))
+
+    @property
+    def calibration_suspect_s(self) -> np.ndarray | None:
+        """The robust part's: per surface, when its calibration was found suspect [s]."""
+        return getattr(self.current, "calibration_suspect_s", None)
 
     @property
     def outputs(self) -> list[tuple[float, int, float, float, int]]:
