@@ -51,6 +51,22 @@ def test_design_poles_are_the_closed_loops_eigenvalues(designed) -> None:
             assert np.max(wn) <= fl.MAX_POLE_RAD_S * (1 + 1e-9)
 
 
+def test_the_schedule_table_is_laid_out_as_the_kernel_reads_it(designed) -> None:
+    """Each row of LawSchedule.table holds TABLE_FIELDS at the kernel's offsets."""
+    from ucav_jsb.control import law
+
+    _, schedule, _ = designed
+    table = schedule.table()
+    for point, row in zip(schedule.points, table):
+        assert len(row) == law.O_SURFACES + len(schedule.surfaces)
+        assert row[law.O_ALPHA] == point.alpha_rad and row[law.O_THROTTLE] == point.throttle
+        assert row[law.O_HEADING] == point.heading_gain
+        assert row[law.O_RANGE:law.O_K_LON].tolist() == point.input_range.tolist()
+        assert row[law.O_K_LON:law.O_K_LAT].tolist() == point.k_lon.ravel().tolist()
+        assert row[law.O_K_LAT:law.O_SURFACES].tolist() == point.k_lat.ravel().tolist()
+        assert row[law.O_SURFACES:].tolist() == point.surfaces_rad.tolist()
+
+
 def test_rotational_rows_are_the_inverse_inertia(designed) -> None:
     """Through the allocator a roll, pitch or yaw moment demand of 1 N m gives JSBSim's angular
     accelerations of 1 N m about that axis: the onboard B agrees with JSBSim's aerodynamics

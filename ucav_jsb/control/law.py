@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ucav_jsb.detector.isa import G0, GAMMA, R_AIR, isa_density, isa_temperature_pressure
 
@@ -82,24 +83,6 @@ class LawSchedule:
     axis_weights: np.ndarray
     surfaces: tuple[str, ...]
 
-    def at(self, qbar_pa: float) -> tuple[int, float]:
-        """The interval and the weight of its upper point for ``qbar_pa`` (held at the ends)."""
-        q = [p.qbar_pa for p in self.points]
-        if len(q) == 1 or qbar_pa <= q[0]:
-            return 0, 0.0
-        if qbar_pa >= q[-1]:
-            return len(q) - 2, 1.0
-        i = int(np.searchsorted(q, qbar_pa)) - 1
-        return i, (qbar_pa - q[i]) / (q[i + 1] - q[i])
-
-    def blend(self, name: str, qbar_pa: float):
-        """One scheduled quantity of LawPoint interpolated at ``qbar_pa``."""
-        i, w = self.at(qbar_pa)
-        a = getattr(self.points[i], name)
-        if len(self.points) == 1:
-            return a
-        return (1.0 - w) * a + w * getattr(self.points[i + 1], name)
-
     def table(self) -> np.ndarray:
         """Every scheduled quantity of each point in one row (TABLE_FIELDS, flattened), for
         one interpolation per sample."""
@@ -107,9 +90,20 @@ class LawSchedule:
                          for p in self.points])
 
 
-# The scheduled quantities, in the order of LawSchedule.table's rows.
+# The scheduled quantities, in the order of LawSchedule.table's rows, and where each block
+# of a row starts (each after the previous one's end; the trim surfaces last, n of them).
 TABLE_FIELDS = ("alpha_rad", "throttle", "heading_gain", "input_range", "k_lon", "k_lat",
                 "surfaces_rad")
+N_RANGES = 4  # LawPoint.input_range: pitch moment, throttle, roll moment, yaw moment
+O_ALPHA = 0
+O_THROTTLE = O_ALPHA + 1
+O_HEADING = O_THROTTLE + 1
+O_RANGE = O_HEADING + 1
+O_K_LON = O_RANGE + N_RANGES
+O_K_LAT = O_K_LON + 2 * N_LON
+O_SURFACES = O_K_LAT + 2 * N_LAT
+# input_range's entries
+R_PITCH, R_THROTTLE, R_ROLL, R_YAW = range(N_RANGES)
 
 
 class GenericLaw:
@@ -149,21 +143,10 @@ class GenericLaw:
         self._last_b_t = -math.inf
         self.moment_demand_nm = np.zeros(3)  # the last [dL, dM, dN]
         self._table = schedule.table()
-        self._knots = [p.qbar_pa for p in schedule.points]
+        self._knots = np.array([p.qbar_pa for p in schedule.points])
         self._row = self._table[0].copy()
-        # the row's views, TABLE_FIELDS in order, each block after the previous one's end
-        views, start = {}, 0
-        for f in TABLE_FIELDS:
-            shape = np.shape(getattr(p0, f))
-            size = int(np.prod(shape))
-            views[f] = self._row[start:start + size].reshape(shape)
-            start += size
-        self._alpha_trim, self._throttle_trim = views["alpha_rad"], views["throttle"]
-        self._heading_gain, self._range = views["heading_gain"], views["input_range"]
-        self._k_lon, self._k_lat = views["k_lon"], views["k_lat"]
-        self._u_trim = views["surfaces_rad"]
-        self._d_lon = np.zeros(2)
-        self._d_lat = np.zeros(2)
+        self._u_trim = self._row[O_SURFACES:]  # a view: the row's trim surfaces
+        self._setpoint = np.zeros(5)
 
     def _point_at_start(self) -> LawPoint:
         pts = self.schedule.points
@@ -182,77 +165,103 @@ class GenericLaw:
         """One sample: the measured flight state (FLIGHT_STATE order) and the setpoints
         ``[pitch_rad, roll_rad, heading_rad, airspeed_mps, heading_hold]``. Returns the
         surface command (the law's own array; ``self.throttle`` the throttle)."""
-        h, v, alpha, beta, phi, theta, psi, p, q, r = (float(x) for x in flight_state[:10])
-        v = max(v, 1.0)
-        t_k, _ = isa_temperature_pressure(h)
+        h = float(flight_state[0])
+        v = max(float(flight_state[1]), 1.0)
         qbar = 0.5 * isa_density(h) * v * v
-        mach = v / math.sqrt(GAMMA * R_AIR * t_k)
-        self._scheduled(qbar)
-        k_lon, k_lat, u_trim = self._k_lon, self._k_lat, self._u_trim
-        rng = self._range
-        dt = self.dt_s
-        # longitudinal
-        x = self._x_lon
-        e_theta = theta - setpoint[0]
-        e_v = v - setpoint[3]
-        x[LON_V] = e_v
-        x[LON_ALPHA] = alpha - float(self._alpha_trim)
-        x[LON_Q] = q
-        x[LON_THETA] = e_theta
-        x[LON_INT_THETA] = _held(x[LON_INT_THETA] + e_theta * dt, k_lon[0, LON_INT_THETA],
-                                 rng[0])
-        x[LON_INT_V] = _held(x[LON_INT_V] + e_v * dt, k_lon[1, LON_INT_V], rng[1])
-        d_lon = np.dot(k_lon, x, out=self._d_lon)
-        # lateral
-        head = 0.0
-        if setpoint[4] > 0.5:
-            err = math.atan2(math.sin(setpoint[2] - psi), math.cos(setpoint[2] - psi))
-            head = min(max(float(self._heading_gain) * err, -MAX_HEADING_BANK_RAD),
-                       MAX_HEADING_BANK_RAD)
-        phi_cmd = min(max(setpoint[1] + head, -MAX_BANK_RAD), MAX_BANK_RAD)
-        e_phi = phi - phi_cmd
-        y = self._x_lat
-        y[LAT_BETA] = beta
-        y[LAT_P] = p
-        y[LAT_R] = r - G0 * math.sin(phi) * math.cos(theta) / v
-        y[LAT_PHI] = e_phi
-        y[LAT_INT_PHI] = _held(y[LAT_INT_PHI] + e_phi * dt, k_lat[0, LAT_INT_PHI], rng[2])
-        d_lat = np.dot(k_lat, y, out=self._d_lat)
-        dm = self.moment_demand_nm
-        dm[ROLL], dm[PITCH], dm[YAW] = -d_lat[0], -d_lon[0], -d_lat[1]
-        # allocation about the trim surfaces
         if time_s - self._last_b_t >= 1.0 / B_SCHEDULE_HZ - 1e-9:
-            self.effectiveness.at(qbar, mach, alpha, beta, self.command_rad, out=self._b)
+            t_k, _ = isa_temperature_pressure(h)
+            self.effectiveness.at(qbar, v / math.sqrt(GAMMA * R_AIR * t_k),
+                                  float(flight_state[2]), float(flight_state[3]),
+                                  self.command_rad, out=self._b)
             self._last_b_t = time_s
-        np.dot(self._b, u_trim, out=self._v)
-        self._v += dm
+        self._setpoint[:] = setpoint
+        self.throttle = law_step(flight_state, self._setpoint, qbar, self.dt_s, self._knots,
+                                 self._table, self._row, self._x_lon, self._x_lat, self._b,
+                                 self.moment_demand_nm, self._v)
         step_box(self.travel_lo, self.travel_hi, self.command_rad, self.max_step, self._lo,
                  self._hi)
-        self.command_rad[:] = self._alloc.solve(self._b, self._v, self._lo, self._hi, u_trim)
-        self.throttle = min(max(float(self._throttle_trim) - d_lon[1], 0.0), 1.0)
+        self.command_rad[:] = self._alloc.solve(self._b, self._v, self._lo, self._hi,
+                                                self._u_trim)
         return self.command_rad
 
-    def _scheduled(self, qbar_pa: float) -> None:
-        """The schedule's row at ``qbar_pa`` (linear between the points, held beyond) into
-        the law's own row, whose views are the gains and trims."""
-        q, t = self._knots, self._table
-        if len(q) == 1 or qbar_pa <= q[0]:
-            self._row[:] = t[0]
-        elif qbar_pa >= q[-1]:
-            self._row[:] = t[-1]
-        else:
-            i = next(k for k in range(len(q) - 1) if qbar_pa < q[k + 1])
-            w = (qbar_pa - q[i]) / (q[i + 1] - q[i])
-            np.multiply(t[i], 1.0 - w, out=self._row)
-            self._row += w * t[i + 1]
 
-
-def _held(value: float, gain: float, input_range: float) -> float:
+@njit(cache=True, nogil=True, inline="always")
+def _held(value, gain, input_range):
     """An integrator held where its gain alone spans its input's design range."""
     if gain == 0.0:
         return value
     limit = abs(input_range / gain)
     return min(max(value, -limit), limit)
+
+
+@njit(cache=True, nogil=True)
+def law_step(flight_state, setpoint, qbar, dt, knots, table, row, x_lon, x_lat, b,
+             moment_demand, demand):
+    """The law's arithmetic for one sample (the module docstring's steps, up to the
+    allocation): the schedule's row at ``qbar`` into ``row`` (linear between the ``knots``,
+    held beyond), the state vectors and integrators updated in ``x_lon``, ``x_lat``, the
+    moment demand [dL, dM, dN] into ``moment_demand`` and ``B u_trim + it`` into
+    ``demand``. Returns the throttle."""
+    m = knots.shape[0]
+    if m == 1 or qbar <= knots[0]:
+        row[:] = table[0]
+    elif qbar >= knots[m - 1]:
+        row[:] = table[m - 1]
+    else:
+        i = 0
+        while qbar >= knots[i + 1]:
+            i += 1
+        w = (qbar - knots[i]) / (knots[i + 1] - knots[i])
+        for j in range(row.shape[0]):
+            row[j] = (1.0 - w) * table[i, j] + w * table[i + 1, j]
+    v = max(flight_state[1], 1.0)
+    alpha, beta = flight_state[2], flight_state[3]
+    phi, theta, psi = flight_state[4], flight_state[5], flight_state[6]
+    p, q, r = flight_state[7], flight_state[8], flight_state[9]
+    # longitudinal
+    e_theta = theta - setpoint[0]
+    e_v = v - setpoint[3]
+    x_lon[LON_V] = e_v
+    x_lon[LON_ALPHA] = alpha - row[O_ALPHA]
+    x_lon[LON_Q] = q
+    x_lon[LON_THETA] = e_theta
+    x_lon[LON_INT_THETA] = _held(x_lon[LON_INT_THETA] + e_theta * dt,
+                                 row[O_K_LON + LON_INT_THETA], row[O_RANGE + R_PITCH])
+    x_lon[LON_INT_V] = _held(x_lon[LON_INT_V] + e_v * dt, row[O_K_LON + N_LON + LON_INT_V],
+                             row[O_RANGE + R_THROTTLE])
+    d_pitch = 0.0
+    d_throttle = 0.0
+    for k in range(N_LON):
+        d_pitch -= row[O_K_LON + k] * x_lon[k]
+        d_throttle -= row[O_K_LON + N_LON + k] * x_lon[k]
+    # lateral
+    head = 0.0
+    if setpoint[4] > 0.5:
+        err = math.atan2(math.sin(setpoint[2] - psi), math.cos(setpoint[2] - psi))
+        head = min(max(row[O_HEADING] * err, -MAX_HEADING_BANK_RAD), MAX_HEADING_BANK_RAD)
+    phi_cmd = min(max(setpoint[1] + head, -MAX_BANK_RAD), MAX_BANK_RAD)
+    e_phi = phi - phi_cmd
+    x_lat[LAT_BETA] = beta
+    x_lat[LAT_P] = p
+    x_lat[LAT_R] = r - G0 * math.sin(phi) * math.cos(theta) / v
+    x_lat[LAT_PHI] = e_phi
+    x_lat[LAT_INT_PHI] = _held(x_lat[LAT_INT_PHI] + e_phi * dt,
+                               row[O_K_LAT + LAT_INT_PHI], row[O_RANGE + R_ROLL])
+    d_roll = 0.0
+    d_yaw = 0.0
+    for k in range(N_LAT):
+        d_roll -= row[O_K_LAT + k] * x_lat[k]
+        d_yaw -= row[O_K_LAT + N_LAT + k] * x_lat[k]
+    moment_demand[ROLL] = d_roll
+    moment_demand[PITCH] = d_pitch
+    moment_demand[YAW] = d_yaw
+    # about the trim surfaces
+    for i in range(3):
+        s = moment_demand[i]
+        for j in range(b.shape[1]):
+            s += b[i, j] * row[O_SURFACES + j]
+        demand[i] = s
+    return min(max(row[O_THROTTLE] + d_throttle, 0.0), 1.0)
 
 
 __all__ = ["GenericLaw", "LawPoint", "LawSchedule", "B_SCHEDULE_HZ", "EPSILON",
