@@ -28,6 +28,7 @@ nav:
           - Air data: detector/airdata.md
           - Validation: detector/validation.md
           - Current against motion: detector/compare.md
+      - The flight computer: reconfiguration.md
       - Sweeps and Dask: sweeps.md
       - Live mode: live.md
       - The rig bridge: rig.md
@@ -90,3 +91,4 @@ plugins:
 exclude_docs: |
   hooks.py
   detector/compare_table.md
+  reconfig_table.md
