@@ -51,7 +51,8 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "scripts"))
 
 import ucav_jsb  # noqa: E402
-from reproduce import DASH, Progress, commit_stamp, share, table  # noqa: E402
+from reproduce import (DASH, Progress, commit_stamp, parse_run_args, share,  # noqa: E402
+                       table)
 from ucav_jsb.results.files import atomic_write_text  # noqa: E402
 from ucav_jsb.results.sweep_summary import (control_mode, detection_times_by_method,  # noqa: E402
                                             mode_label, recovery_by_mode, summary_rows)
@@ -202,13 +203,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--out", type=Path, default=REPO / "docs" / "reconfig_table.md")
     p.add_argument("--work", type=Path, default=REPO / "out" / "reconfig_results")
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--resume", action="store_true")
-    args = p.parse_args(argv)
-    if args.workers < 1:
-        p.error("--workers must be at least 1")
-    return args
+    p.add_argument("--quick", action="store_true",
+                   help=f"every {QUICK_EVERY}th damage case, in every mode")
+    return parse_run_args(p, argv)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -691,6 +691,18 @@ def render(args: argparse.Namespace, stamp: dict[str, str], body: list[str],
     return "\n\n".join([*head, LEGEND.rstrip(), *body, *tail]) + "\n"
 
 
+def parse_run_args(p: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """``p``'s arguments with the options every flying script shares: ``--workers`` (local
+    worker processes, at least 1) and ``--resume`` (reuse the finished cases in ``--work``)."""
+    p.add_argument("--workers", type=int, default=2, help="local worker processes")
+    p.add_argument("--resume", action="store_true",
+                   help="reuse the cases already finished in --work")
+    args = p.parse_args(argv)
+    if args.workers < 1:
+        p.error("--workers must be at least 1")
+    return args
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -700,15 +712,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="where results.md and figures/ go (default docs/)")
     p.add_argument("--work", type=Path, default=REPO / "out" / "reproduce",
                    help="where the sweeps' case folders go (default out/reproduce)")
-    p.add_argument("--workers", type=int, default=2, help="local worker processes")
-    p.add_argument("--resume", action="store_true",
-                   help="reuse the cases already finished in --work")
     p.add_argument("--only", nargs="+", choices=SECTION_NAMES, metavar="NAME",
                    help=f"run only these sections: {', '.join(SECTION_NAMES)}")
-    args = p.parse_args(argv)
-    if args.workers < 1:
-        p.error("--workers must be at least 1")
-    return args
+    return parse_run_args(p, argv)
 
 
 def main(argv: list[str] | None = None) -> int:

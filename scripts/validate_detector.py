@@ -231,14 +231,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--tuning-work", type=Path, default=REPO / "out" / "reproduce",
                    help="the tuning sweeps' case folders (default out/reproduce, where "
                    "scripts/reproduce.py flies them)")
-    p.add_argument("--workers", type=int, default=2, help="local worker processes")
-    p.add_argument("--resume", action="store_true", help="reuse the finished cases in --work")
     p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
     p.add_argument("--airframes", nargs="+", choices=AIRFRAMES, default=list(AIRFRAMES))
-    args = p.parse_args(argv)
-    if args.workers < 1:
-        p.error("--workers must be at least 1")
-    return args
+    return rp.parse_run_args(p, argv)
 
 
 def main(argv: list[str] | None = None) -> int:
