@@ -36,9 +36,12 @@ def _generated(name: str) -> str:
         from ucav_jsb.results.columns import allocation_markdown_table
         return allocation_markdown_table()
     if name == "fault-codes":
-        from ucav_jsb.faults import FAULT_KINDS
+        from ucav_jsb.faults import DIAGNOSIS_KINDS, FAULT_KINDS
         return "\n".join(["| code | kind |", "| --- | --- |",
-                          *(f"| {i} | `{k}` |" for i, k in enumerate(FAULT_KINDS))])
+                          *(f"| {i} | `{k}` |" for i, k in enumerate(FAULT_KINDS)),
+                          *(f"| {i} | `{k}` (detector only: floating or a loss of all of "
+                            "it) |" for i, k in enumerate(DIAGNOSIS_KINDS)
+                            if i >= len(FAULT_KINDS))])
     if name == "rig-wire":
         from ucav_jsb.sim import rig_protocol
         return rig_protocol.markdown_tables()

@@ -84,15 +84,84 @@ def test_not_observable_while_calibrating(model, ih) -> None:
     assert obs[ready_n + 1:].all()
 
 
+def fly_synthetic_detector(model, ih, k_of_t, duration_s, scale=1.0, noise_a=0.002,
+                           config=ROBUST, hold_a=None):
+    """As fly_synthetic, returning the detector itself; ``hold_a(t)`` (A per surface, or
+    None) is added to the measured current: what a resting shaft's friction holds."""
+    det = FailureDetector(config, model, DT)
+    fs = flight_state()
+    pos = np.full(len(SURFACES), math.radians(DELTA_DEG))
+    n = round(duration_s / DT)
+    noise = np.random.default_rng(7).normal(0.0, noise_a, (n, len(SURFACES)))
+    for j in range(n):
+        cur = scale * k_of_t(j * DT) * ih + noise[j]
+        if hold_a is not None:
+            cur = cur + hold_a(j * DT)
+        det.update(cur, pos, fs)
+    return det
+
+
 def test_damage_before_calibration_ends(model, ih) -> None:
-    """Documented: a hit inside the calibration window is learnt as (part of) the healthy
-    ratio; up to calibration_bound it reads healthy, beyond it the excess is reported."""
-    _, small = fly_synthetic(model, ih, lambda t: 0.8, 4.0)
-    assert small == []
-    _, big = fly_synthetic(model, ih, lambda t: 0.4, 4.0)
-    bound = ROBUST.robust.calibration_bound
-    expected = round((1.0 - 0.4 / (1.0 - bound)) * 10) / 10
-    assert [g for _, _, _, g in big] == [pytest.approx(expected)] * len(SURFACES)
+    """A loss present from the first sample is what the calibration learns. One the design
+    model's stated uncertainty covers (0.2: a slope of 0.8 is 1.3 sigma of scale_prior_sd)
+    reads healthy and is not flagged. One beyond calibration_bound (0.6) makes every
+    surface's calibration suspect at the calibration's end, and the grade comes from the
+    design model: the true 0.6, where the calibrated line alone gave 1 - 0.4 / 0.6 = 0.3."""
+    small = fly_synthetic_detector(model, ih, lambda t: 0.8, 4.0)
+    assert small.outputs == []
+    assert not np.isfinite(small.calibration_suspect_s).any()
+    assert not small.view["calibration_suspect"].any()
+    big = fly_synthetic_detector(model, ih, lambda t: 0.4, 4.0)
+    assert [g for _, _, _, g in big.outputs] == [pytest.approx(0.6)] * len(SURFACES)
+    cal_s = ROBUST.robust.calibration_s
+    assert np.all((big.calibration_suspect_s > cal_s - 0.01)
+                  & (big.calibration_suspect_s < cal_s + 0.1))
+    assert big.view["calibration_suspect"].all()
+
+
+def test_a_suspect_calibration_can_withhold_its_grade(model, ih) -> None:
+    """suspect_grade withhold: the suspect surfaces are flagged and never graded (nor called
+    observable); the design model's estimate is still shown."""
+    cfg = DetectorConfig(method="robust", robust={"suspect_grade": "withhold"})
+    det = fly_synthetic_detector(model, ih, lambda t: 0.4, 4.0, config=cfg)
+    assert det.outputs == []
+    assert det.view["calibration_suspect"].all()
+    assert not det.view["observable"].any()
+    assert det.view["failure_est"] == pytest.approx(0.6, abs=0.03)
+
+
+def test_a_hit_in_the_calibrations_first_half_makes_it_suspect(model, ih) -> None:
+    """A 0.5 loss 0.3 s into the flight, inside the calibration's first half: no part of the
+    calibration is known healthy (its second quarter departs from its first quarter's line),
+    so it is suspect and the loss is graded from the design model, 0.5. (Calibrated on the
+    mix of both lines, the fit absorbed part of the loss and the grade was one or two steps
+    low.) A healthy flight with a 20 % model error is not flagged."""
+    det = fly_synthetic_detector(model, ih, lambda t: 1.0 if t < 0.3 else 0.5, 4.0)
+    assert det.view["calibration_suspect"].all()
+    assert [g for _, _, _, g in det.outputs] == [pytest.approx(0.5)] * len(SURFACES)
+    for scale in (0.8, 1.2):
+        healthy = fly_synthetic_detector(model, ih, lambda t: 1.0, 4.0, scale)
+        assert not healthy.view["calibration_suspect"].any()
+        assert healthy.outputs == []
+
+
+def test_friction_a_resting_shaft_holds_is_not_damage(model, ih) -> None:
+    """A shaft at rest holds any Coulomb friction within +-F (set-valued at rest: the
+    actuator model's, tests/test_actuator.py): its current follows the servo's integrator,
+    not the load. Held still, a surface's measured current moving from +F to -F of a
+    0.03 N m motor-side friction (the prior's sd) over 0.2 s, twice, is no damage: no output
+    on any surface. A 0.3 loss on the same resting surfaces is still graded 0.3."""
+    fric = np.array([0.03 / m.cm_nm_per_a for m in model.motors])
+
+    def hold(t):
+        x = min(max((t - 2.5) / 0.2, 0.0), 1.0) - min(max((t - 3.5) / 0.2, 0.0), 1.0)
+        return fric * (1.0 - 2.0 * x)
+
+    assert fly_synthetic_detector(model, ih, lambda t: 1.0, 4.5, hold_a=hold).outputs == []
+    hit = fly_synthetic_detector(model, ih, lambda t: 1.0 if t < T_HIT_S else 0.7, 4.5)
+    for s in range(len(SURFACES)):
+        (t, g), = grades(hit.outputs, s)
+        assert g == pytest.approx(0.3)
 
 
 @pytest.mark.parametrize("loss", [0.3, 0.8])

@@ -79,12 +79,17 @@ def test_each_kind_is_named_right_once_on_a_flown_case(kind) -> None:
             assert set(result.timeseries[f"{s}_fault_kind"].unique()) == {0.0}, s
 
 
+# The robust method names a missing hinge load no_authority (floating, or a loss of all of
+# it: its current cannot tell them apart); the paper method names it floating.
+ROBUST_NAME = {k: ("no_authority" if k == "floating" else k) for k in CASES}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["stuck", "hardover", "floating", "oscillatory", "motor"])
 def test_each_kind_is_named_right_with_the_robust_method_and_a_manoeuvre(kind) -> None:
     fault, limit_s = CASES[kind]
     event = only_event(fly(fault, "robust", MANOEUVRE))
-    assert (event["outcome"], event["detected_kind"]) == ("detected", kind), event
+    assert (event["outcome"], event["detected_kind"]) == ("detected", ROBUST_NAME[kind]), event
     assert event["kind_time_s"] <= limit_s
 
 
@@ -102,7 +107,7 @@ def test_a_lightly_loaded_aileron_with_a_hinge_offset_is_not_named_floating() ->
         "plant": {"hinge_offset_nm": -2.37}, "detector": {"method": "robust"}})
     assert healthy.summary["false_alarms"] == []
     event = only_event(fly(CASES["floating"][0], "robust"))
-    assert (event["outcome"], event["detected_kind"]) == ("detected", "floating"), event
+    assert (event["outcome"], event["detected_kind"]) == ("detected", "no_authority"), event
     assert event["kind_time_s"] <= CASES["floating"][1]
 
 

@@ -16,7 +16,7 @@ from ucav_surfaces import SURFACES
 from ucav_jsb.results import scoring
 from ucav_jsb.results.scoring import (DETECTION_WINDOW_S, TRUTH_RMS_WINDOW_S, expected_grades,
                                       running_rms)
-from ucav_jsb.faults import FAULT_CODE
+from ucav_jsb.faults import DIAGNOSIS_CODE, FAULT_CODE
 
 # the outputs' surface indices count the ucav's surfaces
 score_events = partial(scoring.score_events, surfaces=SURFACES)
@@ -381,3 +381,49 @@ def test_bare_estimator_outputs_read_as_loss_or_none() -> None:
     assert scored[0]["detected_kind"] == "loss" and scored[0]["outcome"] == "detected"
     scored, _ = score_events([ev(2.0, 0.02)], [(2.9, EL, 0.0, 0.0)], STEP)
     assert scored[0]["detected_kind"] == "none" and scored[0]["outcome"] == "detected"
+
+
+# ---- no_authority: the detector's class for a surface whose current shows no hinge load ----
+
+def nout(t: float, grade: float = 0.0, surface: int = EL) -> tuple:
+    return (t, surface, 1.0, grade, DIAGNOSIS_CODE["no_authority"])
+
+
+@pytest.mark.parametrize("event, outcome", [
+    (kev(2.0, "floating"), "detected"),
+    (ev(2.0, 1.0), "detected"),
+    (ev(2.0, 0.9), "detected"),   # right grade 0.9: within a step of all of it
+    (ev(2.0, 0.86), "detected"),  # nearest grade 0.9
+    (ev(2.0, 0.84), "wrong_kind"),  # nearest grade 0.8: authority left that it would drop
+    (ev(2.0, 0.3), "wrong_kind"),
+    (kev(2.0, "stuck"), "wrong_kind"),  # a jam must be pinned where it is, not let float
+    (kev(2.0, "motor", torque_constant_scale=0.6), "wrong_kind"),
+])
+def test_no_authority_is_right_for_a_floating_surface_or_a_loss_of_all_of_it(event, outcome):
+    scored, fa = score_events([event], [nout(2.1)], STEP)
+    e = scored[0]
+    assert e["outcome"] == outcome
+    assert e["detected_kind"] == "no_authority"
+    right = outcome == "detected"
+    assert (e["detection_time_s"] is not None) == right
+    assert (e["kind_time_s"] is not None) == right
+    assert fa == []
+
+
+def test_no_authority_on_a_healthy_surface_is_a_false_alarm_with_its_class() -> None:
+    _, fa = score_events([], [nout(3.0)], STEP)
+    assert [(f["surface"], f["kind"]) for f in fa] == [("elevator_left", "no_authority")]
+
+
+def test_an_event_on_a_suspect_calibration_is_marked() -> None:
+    t = np.arange(0.0, 8.0, 0.01)
+    cur = {s: np.full_like(t, LOADED_A) for s in SURFACES}
+    events = [ev(0.0, 0.5), ev(6.0, 0.3, "aileron_left"), ev(0.5, 0.3, "rudder")]
+    out = scoring.score_flight(events, [(1.2, EL, 0.5, 0.5)], STEP, t, cur,
+                               surfaces=SURFACES,
+                               suspect_s={"elevator_left": 1.0, "rudder": 7.0})
+    marks = {e["surface"]: e["calibration_suspect"] for e in out["events"]}
+    # flagged within the event's window (rudder: at 7 s, after its window 0.5 - 5.5 s)
+    assert marks == {"elevator_left": True, "aileron_left": False, "rudder": False}
+    assert out["calibration_suspect"] == [{"surface": "elevator_left", "time_s": 1.0},
+                                          {"surface": "rudder", "time_s": 7.0}]

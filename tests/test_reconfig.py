@@ -204,6 +204,33 @@ def test_the_step_without_the_solver_is_the_solvers_answer() -> None:
     assert sum(calls[20:300]) == 0 and calls[300] == 1
 
 
+def test_no_authority_is_allocated_as_a_floating_surface() -> None:
+    # the detector's no_authority (floating, or a loss of all of it): the surface leaves the
+    # allocation, its column zeroed and its command held, as the truth's floating surface does
+    # under reconfigure truth; both flight computers then command the same
+    from ucav_jsb.faults import DIAGNOSIS_CODE
+
+    law = np.array([-0.04, -0.03, 0.02, -0.02, 0.01])
+    truth = _flight_computer("truth")
+    det = _flight_computer("detector")
+    for fc in (truth, det):
+        fc.u_prev[:] = law
+        fc.reach[:] = fc._rate_dt[:] = 1.0
+    truth.truth_event(0.0, 2, "floating", True)
+    kinds = np.zeros(5)
+    kinds[2] = DIAGNOSIS_CODE["no_authority"]
+    det.diagnose(0, {"fault_kind": kinds, "grade": np.zeros(5), "failure_est": np.zeros(5)})
+    for k in range(3):
+        cmd_t, cmd_d = law.copy(), law.copy()
+        truth.step(k, cmd_t, None)
+        det.step(k, cmd_d, None)
+        assert np.array_equal(cmd_t, cmd_d)
+    assert det.scale[2] == 0.0 and truth.scale[2] == 0.0
+    assert det.pin[2] == truth.pin[2]
+    assert det.reallocations == [{"time_s": 0.0, "surface": "aileron_left",
+                                  "kind": "no_authority", "failure_rate": 0.0}]
+
+
 @pytest.fixture(scope="module")
 def aileron_hardover() -> dict[str, ucav_jsb.RunResult]:
     dmg = [{"at_s": 3.0, "surface": "aileron_left", "kind": "hardover", "direction": 1}]

@@ -267,10 +267,13 @@ def _simulate(sc: Scenario, *, detector: bool = True,
         # scheduled ones the record never reached; the flown scheduled ones are a prefix of
         # the schedule, so a run without live events scores exactly the schedule.
         n_flown = sum(1 for e in flight.events if "source" not in e)
+        sus = getattr(flight.detector.det, "calibration_suspect_s", None)
+        suspect = ({} if sus is None else
+                   {s: float(x) for s, x in zip(sc.surfaces, sus) if math.isfinite(x)})
         summary.update(score_flight([*flight.events, *scheduled[n_flown:]],
                                     flight.detector.det.outputs,
                                     flight.detector.settings.grade_step, t, truth_current,
-                                    truth_error, surfaces=sc.surfaces))
+                                    truth_error, surfaces=sc.surfaces, suspect_s=suspect))
         summary["detector"] = flight.detector.settings.model_dump(mode="json")
     summary["events"] = _with_recovery(sc, frame, summary["events"], flight)
     summary["control"] = sc.control.model_dump(mode="json")

@@ -15,3 +15,13 @@ FAULT_KINDS: tuple[str, ...] = (
     "motor",        # winding fault: torque constant scaled, more current for the same load
 )
 FAULT_CODE: dict[str, int] = {k: i for i, k in enumerate(FAULT_KINDS)}
+
+# The detector may also report a class that is no single fault: a surface whose current
+# carries no hinge load at all, which a floating surface and a loss of the whole surface
+# leave alike (the potentiometer on the gear output follows the command either way). To the
+# allocator both mean the same: the surface has no authority left and leaves the allocation.
+# Its code follows the fault kinds'; it is never a truth kind.
+NO_AUTHORITY = "no_authority"
+NO_AUTHORITY_CANDIDATES: tuple[str, ...] = ("floating", "loss")
+DIAGNOSIS_KINDS: tuple[str, ...] = (*FAULT_KINDS, NO_AUTHORITY)
+DIAGNOSIS_CODE: dict[str, int] = {k: i for i, k in enumerate(DIAGNOSIS_KINDS)}

@@ -31,7 +31,7 @@ from numba import njit
 
 from .estimator import _detector_step
 from .isolation import _isolate_step
-from .robust import robust_step
+from .robust import _UNC, robust_step
 
 _HEAD = 4  # header entries per packed array: offset, then up to three dimensions
 
@@ -122,9 +122,9 @@ def isolate_sample(ib, cur, pos, cmd, i_model, f_est, observable, grade, noise):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _isolate_after(eb, ib, cur, pos, cmd, n_before):
+def _isolate_after(eb, ib, cur, pos, cmd, n_before, uncertainty):
     out = _v2(eb, E_OUT)  # rows: current_model_a, failure_est, grade, observable, noise_3sigma
-    n_iso = isolate_sample(ib, cur, pos, cmd, out[0], out[1], out[3], out[2], out[4])
+    n_iso = isolate_sample(ib, cur, pos, cmd, out[0], out[1], out[3], out[2], uncertainty)
     return int(_v1(eb, E_COUNT)[0]) + n_iso - n_before
 
 
@@ -134,7 +134,7 @@ def flown_paper(eb, ib, events, cur, pos, cmd, fs):
     this sample added (0 on almost every sample: nothing for Python to collect)."""
     n_before = int(_v1(eb, E_COUNT)[0] + _v1(ib, I_COUNT)[0])
     paper_sample(eb, events, cur, pos, fs)
-    return _isolate_after(eb, ib, cur, pos, cmd, n_before)
+    return _isolate_after(eb, ib, cur, pos, cmd, n_before, _v2(eb, E_OUT)[4])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -142,4 +142,5 @@ def flown_robust(eb, ib, events, cur, pos, cmd, fs):
     """Estimator (robust) then isolator on one sample; returns as flown_paper."""
     n_before = int(_v1(eb, E_COUNT)[0] + _v1(ib, I_COUNT)[0])
     robust_sample(eb, events, cur, pos, fs)
-    return _isolate_after(eb, ib, cur, pos, cmd, n_before)
+    # the isolator's tests read the estimate's whole uncertainty, not its noise alone
+    return _isolate_after(eb, ib, cur, pos, cmd, n_before, _v2(eb, E_STATE)[_UNC])

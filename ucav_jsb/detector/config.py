@@ -120,6 +120,20 @@ class RobustConfig(StrictModel):
         0.9, description="A loop whose estimated voltage R_a I + C_e N delta' exceeds this "
         "fraction of its supply is saturated and not diagnosed [-], 0.1 to 1."
     )
+    suspect_grade: Literal["design", "withhold"] = Field(
+        "design", description="A surface whose calibration is suspect (its slope at "
+        "calibration_bound, or its line off the design model by more than 3 sigma of the "
+        "priors, or a step in the calibration's first half: calibration_suspect in the "
+        "outputs): 'design', graded from the design model (the paper's estimate), the priors' "
+        "3 sigma its change test's allowance; 'withhold', no diagnosis from its current."
+    )
+    no_authority: bool = Field(
+        True, description="A surface whose current carries no hinge load (the fault "
+        "isolation's floating test, or an accepted failure rate of 0.96 or more) is named "
+        "no_authority, with both candidate kinds (floating, loss): the current cannot tell a "
+        "floating surface from a loss of all of it, and to the allocator both leave the "
+        "surface no authority. false: named floating, as the paper method does."
+    )
     gate_holdoff_s: Annotated[Quantity, _Range(0.0, 5.0, unit="s")] = Field(
         0.3, description="Time a surface stays gated after leaving a stop or a voltage "
         "saturation, while the filters forget it [s], 0 to 5."

@@ -400,6 +400,13 @@ class FailureDetector:
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3],
                      "noise_3sigma": self._out[4]}
+        if self._robust:
+            from .robust import _SUSPECT, _UNC
+
+            self.view["calibration_suspect"] = self._st[_SUSPECT]
+            self.view["uncertainty"] = self._st[_UNC]
+        else:  # the paper's method calibrates nothing
+            self.view["calibration_suspect"] = np.zeros(self._out.shape[1])
         # beyond this many outputs the log may lack room for one more sample's (_make_room)
         self._room = self._events.shape[0] - n_surfaces
         self._make_room()  # before the first sample too: the kernels never check
@@ -474,6 +481,16 @@ class FailureDetector:
     def probing(self) -> np.ndarray | None:
         """Which surfaces the probe excites this sample (None: no probing configured)."""
         return self._probe_on if self.probe_rad is not None else None
+
+    @property
+    def calibration_suspect_s(self) -> np.ndarray:
+        """Per surface, the time its calibration was found suspect [s] (NaN: it was not;
+        always NaN with the paper's method)."""
+        if not self._robust:
+            return np.full(self._out.shape[1], np.nan)
+        from .robust import _SUSPECT, _SUSPECT_T
+
+        return np.where(self._st[_SUSPECT] > 0.0, self._st[_SUSPECT_T], np.nan)
 
     @property
     def outputs(self) -> list[tuple[float, int, float, float]]:

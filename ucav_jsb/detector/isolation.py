@@ -33,7 +33,12 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
   the jam, the current beyond the model drifting one way over four DRIFT_WINDOW_S windows
   (three steps of one sign, each DRIFT_STEP_A or more, within a factor 3 of each other)
   while the load stays (the integrator winds on a sub-resolution error; a loss is one step,
-  which a window boundary splits in two at most; a healthy current follows its load);
+  which a window boundary splits in two at most; a healthy current follows its load). A
+  healthy shaft at rest holds any friction within +-F (Coulomb friction is set-valued at
+  rest), its current wandering with the integrator within that band whatever the load does:
+  with the robust method (its stated friction uncertainty, F = 3 friction_prior_nm / C_m)
+  the load's swing must exceed F for the first of those tests and the drift must exceed 2 F
+  for the second;
 - ``hardover``: the surface runs away from the command near the full rate (nu < -RUNAWAY_RATE
   with |e| >= JAM_ERROR_DEG) for RUNAWAY_CONFIRM_S, or sits at its travel stop with the
   command inside the travel and the motor not fighting back (kappa <= FIGHT_CURRENT): the
@@ -42,11 +47,13 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
   above FLOAT_FAILURE, steady within max_change, observable, tracking and off the stops
   (LOAD_STOP_MARGIN_DEG), for FLOAT_CONFIRM_S, on a surface that holds no loss grade (a
   further loss is the estimator's regrade), with an estimate that resolves it (the
-  robust method's 3 sigma noise at most FLOAT_MAX_NOISE, or a load well above a rigging
-  offset's current, FLOAT_OFFSET_*). The potentiometer sits on the gear output,
+  robust method's 3 sigma uncertainty at most FLOAT_MAX_NOISE, or a load well above a
+  rigging offset's current, FLOAT_OFFSET_*). The potentiometer sits on the gear output,
   which goes on following the command with no load; what is left is the motor's and the
   gear's own inertia current. To the servo a surface shot away entirely (a loss of 1) is
-  the same: losses above ~0.95 are named floating, the one confusion this rule accepts;
+  the same, so with the robust method (robust.no_authority) the naming is ``no_authority``,
+  the class whose candidates are floating and loss (the allocator takes the surface out
+  either way), not a confident floating; the paper method names it floating;
 - ``oscillatory``: an oscillation in position and current that the command does not explain.
   The servo's own armature equation is mirrored: u = Kp e + Ki z (the design PID on the
   command and the measured position, clipped to the supply and integrating conditionally as
@@ -66,7 +73,10 @@ it moves within milliseconds (the mechanical time constant is ~4 ms). Hence:
   MOTOR_MIN_FAILURE), steady within max(max_change, 25 % of |f|), over window_s of
   observable samples (unobservable ones skipped), tracking (|e|, under the probe smoothed the
   same way, < TRACKING_ERROR_DEG), off the stops (a stop takes load the current does not
-  carry) and below 0.8 of the stall current throughout. Where a surface's inertial current
+  carry) and below 0.8 of the stall current throughout, and (the robust method) beyond the
+  estimate's own 3 sigma uncertainty, its largest in the window: the model error its
+  calibration did not take up and the friction a resting shaft holds, which read as a
+  stronger current as much as a weak winding does. Where a surface's inertial current
   exceeds its hinge current (the ucav's rudder under a 2 Hz probe), the hinge ratio reads the
   inertial current the estimator removes at its healthy size, and a weak winding can read as
   a loss: with a single-tone excitation and no trim load the two scale factors cannot be
@@ -85,7 +95,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ucav_jsb.faults import FAULT_CODE, FAULT_KINDS
+from ucav_jsb.faults import DIAGNOSIS_CODE, FAULT_CODE, FAULT_KINDS
 
 from .config import DetectorConfig
 from .model import OnboardModel
@@ -141,11 +151,6 @@ FLOAT_CONFIRM_S = 0.05
 FLOAT_MAX_NOISE = 0.3
 FLOAT_OFFSET_NM = 3.0
 FLOAT_OFFSET_LOADS = 2.0
-# The same gate for the motor test, whose window mean (window_s) is steadier than the
-# floating test's 50 ms: measured, its namings on healthy level-flying ailerons of
-# sweep_uncertainty_robust had 3 sigma 0.44-0.91 (two more 0.08 and 0.19), its sweep_faults
-# events 0.005-0.11, the rudder's in the bank sine 0.27-0.34 (a thin margin).
-MOTOR_MAX_NOISE = 0.4
 LOAD_STOP_MARGIN_DEG = 1.0
 OSC_AMPLITUDE_DEG = 0.3
 OSC_CURRENT_A = 0.01
@@ -157,14 +162,15 @@ RESIDUAL_TAU_S = 0.01
 SIGNAL_TAU_S = 0.005  # first-order smoothing of measured current and position rate
 
 _NONE, _LOSS, _STUCK, _HARD, _FLOAT, _OSC, _MOTOR = (FAULT_CODE[k] for k in FAULT_KINDS)
+_NO_AUTHORITY = DIAGNOSIS_CODE["no_authority"]
 
 # state rows
 (_PPOS, _RATE, _CURF, _POSF, _CPREV, _Z, _UPREV, _IPREV, _VF, _VSLOW, _PPREV2, _NAMED,
  _T_STUCK, _T_RUN, _T_STOP, _T_FLOAT, _FSIGN, _OSIGN, _OPEAK, _OPMAX, _OPMIN, _OIMAX, _OIMIN,
  _OSTART, _OCOUNT, _ULO, _OMINH, _OMAXH, _MN, _MSUM, _MMIN, _MMAX, _UHI, _T_CREEP, _RATES,
  _FW, _FX, _FY, _FXX, _FXY, _T_FROZEN, _ANCHOR, _XS, _YS, _DN, _DSUM, _XSUM, _D1, _D2, _D3,
- _X1, _X2, _X3, _NWIN, _D0, _MFS, _MES, _MPROBED, _FHOLD) = range(59)
-_N_STATE = 59
+ _X1, _X2, _X3, _NWIN, _D0, _MFS, _MES, _MPROBED, _FHOLD, _MUNC) = range(60)
+_N_STATE = 60
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -184,10 +190,11 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
                   grade, noise, probing, meta, par):
     """One sample for every surface. meta rows: travel (rad), no-load rate w0 (rad/s),
     stall current I0 (A), Kp (V/rad), Ki (V/(rad s)), supply (V), R_a (ohm), C_e N (V s/rad),
-    L (H), the floating test's offset-load current (A). ``noise``: the estimator's 3 sigma of
-    its estimate noise per surface (NaN: not measured). ``probing``: 1 where the flight
-    computer's probe excites the surface this sample. Returns the new count of naming events
-    (time, surface, code)."""
+    L (H), the floating test's offset-load current (A), the friction current a resting
+    shaft may hold (A). ``noise``: the estimator's 3 sigma uncertainty of its estimate per
+    surface (the robust method's ``uncertainty``; NaN: not measured). ``probing``: 1 where
+    the flight computer's probe excites the surface this sample. Returns the new count of
+    naming events (time, surface, code)."""
     dt = par[0]
     a_sig = par[1]
     a_base = par[2]
@@ -279,8 +286,11 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
                 s3 = st[_D3, i] - st[_D2, i]
                 lo = min(abs(s1), abs(s2), abs(s3))
                 hi = max(abs(s1), abs(s2), abs(s3))
+                # (and beyond what a resting shaft's friction can hold: its current moves
+                # within +-F of the load's, wherever the integrator leaves it, meta row 10)
                 creep = (lo >= par[40] and hi <= 3.0 * lo and s1 * s2 > 0.0 and s2 * s3 > 0.0
-                         and abs(st[_X3, i] - st[_X1, i]) < abs(st[_D3, i] - st[_D1, i]) / 3.0)
+                         and abs(st[_X3, i] - st[_X1, i]) < abs(st[_D3, i] - st[_D1, i]) / 3.0
+                         and abs(st[_D3, i] - st[_D0, i]) > 2.0 * meta[10, i])
         named = _STUCK if creep else 0.0
         st[_FW, i] = lf * st[_FW, i] + 1.0
         st[_FX, i] = lf * st[_FX, i] + x
@@ -320,7 +330,10 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
         my = st[_FY, i] / w
         vx = st[_FXX, i] / w - mx * mx
         frozen = False
-        if (w >= par[36] and vx > par[32] * par[32] and abs(mx) >= par[34]):
+        # the load must swing by more than FROZEN_MIN_STD_A and than the friction a resting
+        # shaft holds (which the current need not follow)
+        min_sd = max(par[32], meta[10, i])
+        if (w >= par[36] and vx > min_sd * min_sd and abs(mx) >= par[34]):
             slope = (st[_FXY, i] / w - mx * my) / vx
             frozen = slope < par[33] and my / mx > 0.7
         if frozen:
@@ -355,8 +368,11 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
         # sine read 0.92 at 390 mA and 1.0 at 80 mA of model load, named floating 0.5-1 s
         # after the right grade); a further loss is a change, regraded by the estimator,
         # whose grade path names floating when its accepted value is FLOAT_FAILURE or more.
+        # (and a load beyond the friction a resting shaft holds, which can carry that much
+        # load with no current: meta row 10)
         if (observable[i] > 0.5 and math.isfinite(fe) and par[17] <= fe <= par[18]
-                and tracking and off_stop and resolves and grade[i] == 0.0):
+                and tracking and off_stop and resolves and grade[i] == 0.0
+                and abs(st[_XS, i]) >= meta[10, i]):
             if st[_T_FLOAT, i] == 0.0:
                 st[_ULO, i] = fe
                 st[_UHI, i] = fe
@@ -366,7 +382,7 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
             if st[_UHI, i] - st[_ULO, i] > max_change:
                 st[_T_FLOAT, i] = 0.0
             elif st[_T_FLOAT, i] >= par[19] and named == 0.0:
-                named = _FLOAT
+                named = par[44]  # floating, or no_authority (its code, see FaultIsolator)
         else:
             st[_T_FLOAT, i] = 0.0
         # oscillatory: the residual of the servo's own armature equation, u_mirror (the
@@ -465,19 +481,26 @@ def _isolate_step(st, kinds, events, n_events, k, cur, pos, cmd, i_model, f_est,
             st[_MN, i] = 0.0
         elif observable[i] > 0.5 and math.isfinite(fe):
             fs = st[_MFS, i] if probed else fe
+            u = noise[i] if math.isfinite(noise[i]) else 0.0
             if st[_MN, i] == 0.0:
                 st[_MMIN, i] = fs
                 st[_MMAX, i] = fs
                 st[_MSUM, i] = 0.0
+                st[_MUNC, i] = u
             st[_MN, i] += 1.0
             st[_MSUM, i] += fs
             st[_MMIN, i] = min(st[_MMIN, i], fs)
             st[_MMAX, i] = max(st[_MMAX, i], fs)
+            st[_MUNC, i] = max(st[_MUNC, i], u)
             if st[_MN, i] >= n_motor:
                 mean = st[_MSUM, i] / st[_MN, i]
                 spread = st[_MMAX, i] - st[_MMIN, i]
-                weak = (mean < -thr_motor and spread <= max(max_change, 0.25 * abs(mean))
-                        and (not (noise[i] > par[44]) or abs(st[_XS, i]) >= meta[9, i]))
+                # beyond what the estimate's own uncertainty (its largest in the window) can
+                # read as a stronger current, a model error the calibration did not take up,
+                # and beyond the friction a resting shaft may hold against this load
+                fr = meta[10, i] / max(abs(st[_XS, i]), 1e-9)
+                weak = (mean < -max(thr_motor, st[_MUNC, i], fr)
+                        and spread <= max(max_change, 0.25 * abs(mean)))
                 if weak and named == 0.0:
                     named = _MOTOR
                 st[_MN, i] = 0.0  # the next window starts
@@ -506,6 +529,16 @@ class FaultIsolator:
             n_surfaces = len(model.motors)
         dt = float(sample_dt_s)
         self.sample_dt_s = dt
+        # What a missing hinge load is named: with the robust method's robust.no_authority,
+        # no_authority (the current cannot tell a floating surface from a loss of all of it);
+        # else floating, the paper method's
+        self.float_code = (_NO_AUTHORITY if config.method == "robust"
+                           and config.robust.no_authority else _FLOAT)
+        # The still-position tests read the friction a resting shaft may hold (Coulomb
+        # friction is set-valued at rest: within +-F the current follows the servo's
+        # integrator, not the load), F the robust method's stated friction uncertainty, 3
+        # friction_prior_nm, motor side; the paper method states none (0)
+        friction_a = 1.0 if config.method == "robust" else 0.0
         self._st = np.zeros((_N_STATE, n_surfaces))
         self._kinds = np.zeros(n_surfaces)
         self._probing = np.zeros(n_surfaces)
@@ -521,7 +554,9 @@ class FaultIsolator:
                                [m.ce_v_s_per_rad * m.gear_ratio for m in motors],
                                [m.inductance_h for m in motors],
                                [FLOAT_OFFSET_LOADS * FLOAT_OFFSET_NM
-                                / (m.gear_ratio * m.cm_nm_per_a) for m in motors]],
+                                / (m.gear_ratio * m.cm_nm_per_a) for m in motors],
+                               [friction_a * (3.0 * config.robust.friction_prior_nm
+                                              / m.cm_nm_per_a) for m in motors]],
                               dtype=np.float64)
         self._par = np.array([
             dt, 1.0 - math.exp(-dt / SIGNAL_TAU_S), 1.0 - math.exp(-dt / OSC_BASELINE_S),
@@ -540,7 +575,7 @@ class FaultIsolator:
             0.5 / (1.0 - math.exp(-dt / FROZEN_TAU_S)), math.radians(FROZEN_STILL_DEG),
             1.0 - math.exp(-dt / FROZEN_SMOOTH_S), max(1, round(DRIFT_WINDOW_S / dt)),
             DRIFT_STEP_A, 1.0 - math.exp(-dt / MOTOR_SMOOTH_S), CREEP_RATIO, FLOAT_MAX_NOISE,
-            MOTOR_MAX_NOISE],
+            float(self.float_code)],
             dtype=np.float64)
         self._no_noise = np.full(n_surfaces, np.nan)
         from .bundles import isolate_sample, pack
@@ -563,7 +598,7 @@ class FaultIsolator:
         self._kernel(self._buf, current_a, position_rad, command_rad,
                      estimate["current_model_a"], estimate["failure_est"],
                      estimate["observable"], estimate["grade"],
-                     estimate.get("noise_3sigma", self._no_noise))
+                     estimate.get("uncertainty", estimate.get("noise_3sigma", self._no_noise)))
         return self._kinds
 
     @property
@@ -669,12 +704,18 @@ class DiagnosingDetector:
             if v >= FLOAT_FAILURE:
                 # an accepted "all of the load is gone": to the servo that is a disconnected
                 # surface (the isolator's own test, accepted first by the estimator)
-                kind = _FLOAT
-                self.isolator.latch(i, _FLOAT)
-                named[i] = (t, _FLOAT)
+                kind = self.isolator.float_code
+                self.isolator.latch(i, kind)
+                named[i] = (t, kind)
             self._diagnoses.append((t, i, v, g, kind))
         for t, i, c in iso:
             self._diagnoses.append((t, i, math.nan, grade.get(i, 0.0), c))
+
+    @property
+    def calibration_suspect_s(self) -> np.ndarray | None:
+        """The estimator's per-surface time its calibration was found suspect (NaN: not;
+        None: the estimator has no such output)."""
+        return getattr(self.estimator, "calibration_suspect_s", None)
 
     @property
     def probe_rad(self) -> np.ndarray | None:

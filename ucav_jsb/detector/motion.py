@@ -634,7 +634,8 @@ class MotionDetector:
         self._pitot = config.qbar_source == "pitot"
         self.view = {"current_model_a": self._out[0], "failure_est": self._out[1],
                      "grade": self._out[2], "observable": self._out[3],
-                     "noise_3sigma": self._out[4], "fault_kind": self._kinds}
+                     "noise_3sigma": self._out[4], "fault_kind": self._kinds,
+                     "calibration_suspect": np.zeros(n)}  # it calibrates nothing
         self._room = self._events.shape[0] - n
         self._make_room()
 

@@ -36,10 +36,17 @@ which takes the white noise out of the inertial current's estimate):
    line does not know there (its covariance, the mean's noise) and by more than
    resolve_step of its load; the line is then the first half's, and the change test starts
    on a changed surface (the deviation's mean taken from its first sample: a step already
-   there is a mean, not a spread). A surface damaged from the calibration's start (or in its
-   first half) is calibrated on the damaged line: what the priors let the fit absorb reads
-   healthy (a damage up to the bound at most), the rest is graded. Observable = 0 until the
-   calibration is done: "not yet known" is not "healthy". A probed surface's samples enter the fit
+   there is a mean, not a spread). A surface damaged from the calibration's start is
+   calibrated on the damaged line, which one calibration cannot tell from a model error but
+   by its size: the calibration is *suspect* (calibration_suspect) when the slope reaches
+   calibration_bound, when the line's prediction at the calibration's mean load and motion
+   is off the design model's by more than 3 sigma of the priors, or when a step lies in its
+   first half (the second quarter departs from the first quarter's line, and the second half
+   from the first half's: no part of it is known healthy). A suspect surface is graded from
+   the design model (a = 1, b = c = 0, the priors' covariance its line's uncertainty, the
+   change test starting on a changed surface; suspect_grade design) or withheld (withhold:
+   never observable). Observable = 0 until the calibration is done: "not yet known" is not
+   "healthy". A probed surface's samples enter the fit
    smoothed over CAL_CORR_S (the white noise of the inertial current's estimate averages
    out; see robust_step).
    While the change test is quiet and the surface has no grade the fit goes on (memory
@@ -54,8 +61,10 @@ which takes the white noise out of the inertial current's estimate):
 3. Change test. f = 1 - k/k_cal; d = f - f_ref, f_ref being the last accepted value (0 at
    first). A two-sided CUSUM g = max(0, g + (|d| - nu) dt) with nu the larger of cusum_drift
    and 3 sqrt(sigma^2 + the line's variance at this load and motion, from the fit's
-   covariance) / load alarms at cusum_threshold_s: a surface calibrated held still knows its
-   line only at that load, and sweeping away from it is not a hit. The line's friction part
+   covariance, plus (1 - |s|) F, F = |c| + 3 sd(c), the friction a shaft at rest may hold
+   either way, Coulomb friction being set-valued at rest) / load alarms at
+   cusum_threshold_s: a surface calibrated held still knows its line only at that load, and
+   sweeping away from it is not a hit. The line's friction part
    enters each side only where friction can push d that way (it opposes the motion: more
    loss while the surface moves with its load, less while against it). sigma is learnt in
    current, as the spread of d about its own mean times the fast RMS of I_h, only while the
@@ -95,8 +104,10 @@ which takes the white noise out of the inertial current's estimate):
    stretch mean when the stretch is accepted and the slope resolves. (probe.grade_from_slope
    false: a probed surface is treated as an unprobed one.)
 
-The estimator's 3 sigma of d is reported per surface (``noise_3sigma``): the fault isolation's
-floating and motor tests use it to decline a surface whose estimate cannot resolve them.
+The estimator's 3 sigma of d is reported per surface (``noise_3sigma``), and its whole 3 sigma
+uncertainty at the sample (noise, line, the resting friction; ``uncertainty``): the fault
+isolation's floating and motor tests read the latter to decline a surface whose estimate
+cannot resolve them.
 """
 
 from __future__ import annotations
@@ -152,14 +163,24 @@ _RS0 = _RX0 + IV_RING
 _H1_SUMS = tuple(range(_RS0 + IV_RING, _RS0 + IV_RING + N_SUMS))
 # 1 when the calibration found a step in its second half (then fitted on its first)
 _SPLIT = _RS0 + IV_RING + N_SUMS
-N_STATE = _SPLIT + 1
-_CALIBRATING, _MONITOR, _CHANGED = 0.0, 1.0, 2.0
+# The calibration's sums of its first quarter (where in the calibration a step lies)
+_Q1_SUMS = tuple(range(_SPLIT + 1, _SPLIT + 1 + N_SUMS))
+# 1 while the surface's calibration is suspect (calibration_suspect), and the time it was
+# found so [s] (NaN: never)
+_SUSPECT = _SPLIT + 1 + N_SUMS
+_SUSPECT_T = _SUSPECT + 1
+# The estimate's 3 sigma uncertainty at this sample (noise, the line's, the friction a
+# resting shaft may hold), in the ratio: what the fault isolation's tests must exceed
+_UNC = _SUSPECT_T + 1
+N_STATE = _UNC + 1
+# _WITHHELD: a suspect surface under suspect_grade withhold (no diagnosis from its current)
+_CALIBRATING, _MONITOR, _CHANGED, _WITHHELD = 0.0, 1.0, 2.0, 3.0
 
 # Indices of the robust settings appended to the paper's parameter vector
 (P_LAM, P_CAL_S, P_LAM_CAL, P_DRIFT, P_BOUND, P_NU, P_H, P_ACCEPT_S, P_BAND, P_MARGIN,
  P_VFRAC, P_HOLD, P_LAM_VAR, P_SCALE_SD, P_RESOLVE, P_ACC_TAU, P_ACC_MARGIN,
  P_ACC_DRIFT, P_SETTLE, P_OFFSET_SD_NM, P_FRICTION_SD_NM, P_LAM_LINE, P_PRE_A,
- P_IV_LAG) = range(17, 41)
+ P_IV_LAG, P_WITHHOLD) = range(17, 42)
 # Rows of the design data appended to the paper's meta block
 M_TRAVEL, M_SUPPLY, M_RA, M_CE = 7, 8, 9, 10
 
@@ -257,7 +278,8 @@ def robust_parameters(cfg, base: np.ndarray, sample_dt_s: float) -> np.ndarray:
         r.accept_drift, SETTLE_PERIODS / cfg.filter_hz, r.offset_prior_nm,
         r.friction_prior_nm, math.exp(-sample_dt_s / CAL_CORR_S),
         1.0 - math.exp(-2.0 * math.pi * PREFILTER_HZ * sample_dt_s),
-        min(max(round(IV_LAG_S / sample_dt_s), 1), IV_RING)]])
+        min(max(round(IV_LAG_S / sample_dt_s), 1), IV_RING),
+        1.0 if r.suspect_grade == "withhold" else 0.0]])
 
 
 
@@ -379,6 +401,95 @@ def _calibrate(st, i, sums, a0, b0, c0, w_n, sd_a, sd_b, sd_c):
             (r0 * c02 + r1 * c12 + r2 * c22) / det)
 
 
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _departs(st, i, sums_a, sums_tot, w_n, sdt, par, sd_b, sd_c):
+    """Whether the samples of sums_tot that are not in sums_a depart, by a step, from the
+    line fitted on sums_a (beyond 3 sigma of what that line does not know at their load and
+    motion and of their mean's noise, and by more than resolve_step of their load). Fits
+    the line on sums_a (its covariance into rows _P00 .. _P22); returns (departs, a, b, c)."""
+    a1, b1, c1 = 1.0, 0.0, 0.0
+    for _ in range(2):
+        a1, b1, c1 = _calibrate(st, i, sums_a, a1, b1, c1, w_n, par[P_SCALE_SD], sd_b, sd_c)
+    n1 = st[sums_a[0], i]
+    res1 = _residual(st, i, sums_a, a1, b1, c1) if n1 > 0.0 else 0.0
+    n2 = st[sums_tot[0], i] - n1
+    x2 = st[sums_tot[1], i] - st[sums_a[1], i]
+    y2 = st[sums_tot[2], i] - st[sums_a[2], i]
+    s2 = st[sums_tot[6], i] - st[sums_a[6], i]
+    xx2 = st[sums_tot[3], i] - st[sums_a[3], i]
+    if n2 <= 0.0 or n1 <= 0.0:
+        return False, a1, b1, c1
+    mx2, ms2 = x2 / n2, s2 / n2
+    r2 = (y2 - a1 * x2 - b1 * n2 - c1 * s2) / n2
+    v2 = (st[_P00, i] * mx2 * mx2 + st[_P11, i] + st[_P22, i] * ms2 * ms2
+          + 2.0 * (st[_P01, i] * mx2 + st[_P02, i] * mx2 * ms2 + st[_P12, i] * ms2)
+          + max(res1, 0.0) * CAL_CORR_S / (n2 * sdt))
+    return (abs(r2) > 3.0 * math.sqrt(max(v2, 0.0))
+            and abs(r2) > par[P_RESOLVE] * math.sqrt(max(xx2, 0.0) / n2)), a1, b1, c1
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _end_calibration(st, i, w_n, sdt, meta, par, sample_index):
+    """Surface i's calibration is over: its healthy line, whether the calibration is
+    suspect, and the monitor's start."""
+    bound = par[P_BOUND]
+    sd_a = par[P_SCALE_SD]
+    sd_b = par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i])
+    sd_c = par[P_FRICTION_SD_NM] / meta[4, i]
+    # A step inside the first half (the second quarter departs from the first's line): no
+    # part of the calibration is known healthy.
+    early, _, _, _ = _departs(st, i, _Q1_SUMS, _H1_SUMS, w_n, sdt, par, sd_b, sd_c)
+    # the first half's line, and whether the second half departs from it by a step (a hit
+    # before the calibration's end)
+    split, a1, b1, c1 = _departs(st, i, _H1_SUMS, _CAL_SUMS, w_n, sdt, par, sd_b, sd_c)
+    if split:
+        # the first half is the calibration (its line and covariance, the last fitted, and
+        # its sums, from which the monitor goes on)
+        st[_SPLIT, i] = 1.0
+        for r in range(N_SUMS):
+            st[_CAL_SUMS[r], i] = st[_H1_SUMS[r], i]
+        a, b, c = a1, b1, c1
+    else:
+        a, b, c = 1.0, 0.0, 0.0
+        for _ in range(2):  # the second pass weighs the data by the first's fit
+            a, b, c = _calibrate(st, i, _CAL_SUMS, a, b, c, w_n, sd_a, sd_b, sd_c)
+    # Suspect: the slope at its bound, or the line's prediction at the calibration's mean
+    # load and motion off the design model's by more than 3 sigma of the model's stated
+    # uncertainty (the priors), or a step in the calibration's first half. A damage present
+    # from the start is then what the line learnt, not a model error.
+    n = st[_CN, i]
+    mx = st[_CX, i] / n
+    ms = st[_CS, i] / n
+    dev = (a - 1.0) * mx + b + c * ms
+    sd_dev = math.sqrt((sd_a * mx) ** 2 + sd_b * sd_b + (sd_c * ms) ** 2)
+    suspect = abs(a - 1.0) >= bound or abs(dev) > 3.0 * sd_dev or (split and early)
+    a = min(max(a, 1.0 - bound), 1.0 + bound)
+    if suspect:
+        st[_SUSPECT, i] = 1.0
+        st[_SUSPECT_T, i] = sample_index * sdt
+        # graded from the design model, with the model's stated uncertainty as what the line
+        # does not know (the change test's allowance), from its first sample on
+        a, b, c = 1.0, 0.0, 0.0
+        st[_P00, i] = sd_a * sd_a
+        st[_P11, i] = sd_b * sd_b
+        st[_P22, i] = sd_c * sd_c
+        st[_P01, i] = 0.0
+        st[_P02, i] = 0.0
+        st[_P12, i] = 0.0
+        st[_SPLIT, i] = 1.0
+    st[_KCAL, i] = a
+    st[_KCAL0, i] = a
+    st[_BOFF, i] = b
+    st[_BOFF0, i] = b
+    st[_FRIC, i] = c
+    st[_FRIC0, i] = c
+    st[_SDA0, i] = math.sqrt(st[_P00, i])
+    for r in range(N_SUMS):  # the monitor's fit goes on from the calibration's
+        st[_MON_SUMS[r], i] = st[_CAL_SUMS[r], i]
+    st[_MODE, i] = _WITHHELD if suspect and par[P_WITHHOLD] > 0.0 else _MONITOR
+
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delta, flow, ch,
                 meta, par):
@@ -477,59 +588,17 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                 _accumulate(st, i, _CAL_SUMS, 1.0, cx, cy, cs, z1, z3)
                 if st[_CT, i] < 0.5 * par[P_CAL_S]:
                     _accumulate(st, i, _H1_SUMS, 1.0, cx, cy, cs, z1, z3)
+                if st[_CT, i] < 0.25 * par[P_CAL_S]:
+                    _accumulate(st, i, _Q1_SUMS, 1.0, cx, cy, cs, z1, z3)
                 st[_CT, i] += sdt
                 if st[_CT, i] >= par[P_CAL_S]:
-                    bound = par[P_BOUND]
-                    sd_b = par[P_OFFSET_SD_NM] / (meta[5, i] * meta[4, i])
-                    sd_c = par[P_FRICTION_SD_NM] / meta[4, i]
-                    # the first half's line, and whether the second half departs from it by a
-                    # step (a hit before the calibration's end) beyond what the line does not
-                    # know at the second half's load and motion and the noise of its mean
-                    a1, b1, c1 = 1.0, 0.0, 0.0
-                    for _ in range(2):
-                        a1, b1, c1 = _calibrate(st, i, _H1_SUMS, a1, b1, c1, w_n,
-                                                par[P_SCALE_SD], sd_b, sd_c)
-                    h = _H1_SUMS
-                    n1 = st[h[0], i]
-                    res1 = _residual(st, i, h, a1, b1, c1) if n1 > 0.0 else 0.0
-                    n2 = st[_CN, i] - n1
-                    x2 = st[_CX, i] - st[h[1], i]
-                    y2 = st[_CY, i] - st[h[2], i]
-                    s2 = st[_CS, i] - st[h[6], i]
-                    xx2 = st[_CXX, i] - st[h[3], i]
-                    split = False
-                    if n2 > 0.0 and n1 > 0.0:
-                        mx2, ms2 = x2 / n2, s2 / n2
-                        r2 = (y2 - a1 * x2 - b1 * n2 - c1 * s2) / n2
-                        v2 = (st[_P00, i] * mx2 * mx2 + st[_P11, i] + st[_P22, i] * ms2 * ms2
-                              + 2.0 * (st[_P01, i] * mx2 + st[_P02, i] * mx2 * ms2
-                                       + st[_P12, i] * ms2)
-                              + max(res1, 0.0) * CAL_CORR_S / (n2 * sdt))
-                        split = (abs(r2) > 3.0 * math.sqrt(max(v2, 0.0))
-                                 and abs(r2) > par[P_RESOLVE] * math.sqrt(max(xx2, 0.0) / n2))
-                    if split:
-                        # the first half is the calibration (its line and covariance, the
-                        # last fitted, and its sums, from which the monitor goes on)
-                        st[_SPLIT, i] = 1.0
-                        for r in range(N_SUMS):
-                            st[_CAL_SUMS[r], i] = st[_H1_SUMS[r], i]
-                        a, b, c = a1, b1, c1
-                    else:
-                        a, b, c = 1.0, 0.0, 0.0
-                        for _ in range(2):  # the second pass weighs the data by the first's fit
-                            a, b, c = _calibrate(st, i, _CAL_SUMS, a, b, c, w_n,
-                                                 par[P_SCALE_SD], sd_b, sd_c)
-                    a = min(max(a, 1.0 - bound), 1.0 + bound)
-                    st[_KCAL, i] = a
-                    st[_KCAL0, i] = a
-                    st[_BOFF, i] = b
-                    st[_BOFF0, i] = b
-                    st[_FRIC, i] = c
-                    st[_FRIC0, i] = c
-                    st[_SDA0, i] = math.sqrt(st[_P00, i])
-                    for r in range(N_SUMS):  # the monitor's fit goes on from the calibration's
-                        st[_MON_SUMS[r], i] = st[_CAL_SUMS[r], i]
-                    st[_MODE, i] = _MONITOR
+                    _end_calibration(st, i, w_n, sdt, meta, par, sample_index)
+            continue
+        if mode == _WITHHELD:
+            # a suspect calibration, its grade withheld: the design model's estimate is
+            # shown, nothing is decided from it
+            out[1, i] = 1.0 - k_fast
+            out[3, i] = 0.0
             continue
 
         f = 1.0 - k_fast / st[_KCAL, i]
@@ -564,8 +633,18 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
         var_load = st[_P00, i] * i_hinge * i_hinge + st[_P11, i] + 2.0 * st[_P01, i] * i_hinge
         var_line = var_load + (st[_P22, i] * sfr * sfr
                                + 2.0 * (st[_P02, i] * i_hinge * sfr + st[_P12, i] * sfr))
-        nu_full = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_line, 0.0)) / xr)
-        nu_load = max(par[P_NU], 3.0 * math.sqrt(st[_VAR, i] + max(var_load, 0.0)) / xr)
+        # A shaft at rest holds any friction within +-F (Coulomb friction is set-valued at
+        # rest: the current then follows the loop's integrator, not the load), F the line's
+        # friction amplitude with 3 sigma of what the line does not know of it; where the
+        # motion's sign is known (|s| -> 1) the line's c s is the friction. So the friction's
+        # unknown part, (1 - |s|) F, is allowed either way.
+        fr_rest = (1.0 - abs(sfr)) * (abs(st[_FRIC, i]) + 3.0 * math.sqrt(max(st[_P22, i], 0.0)))
+        u_full = (3.0 * math.sqrt(st[_VAR, i] + max(var_line, 0.0)) + fr_rest) / xr
+        u_load = (3.0 * math.sqrt(st[_VAR, i] + max(var_load, 0.0)) + fr_rest) / xr
+        nu_full = max(par[P_NU], u_full)
+        nu_load = max(par[P_NU], u_load)
+        # the isolation's motor and floating tests decline an estimate this uncertain
+        st[_UNC, i] = u_full
         # Coulomb friction opposes the motion: its current, c s with c >= 0 (a surface
         # calibrated held still knows c only from its prior), reads as more loss only while
         # the surface moves with its load (s x < 0) and as less while it moves against it,
@@ -653,7 +732,7 @@ def robust_step(st, out, events, n_events, sample_index, cur, pos, fs, air, delt
                     st[_VW, i] = lv * st[_VW, i] + (1.0 - lv)
                 # decisions wait for NOISE_TAU_S of samples, learnt or declined
                 st[_VCNT, i] += 1.0
-                if decidable and st[_GRADE, i] == 0.0:
+                if decidable and st[_GRADE, i] == 0.0 and st[_SUSPECT, i] == 0.0:
                     # the calibration goes on learning, with memory calibration_tau_s, but
                     # its prediction at the calibration's mean load and motion may move at
                     # most calibration_drift of it (slope, offset and friction trade freely:

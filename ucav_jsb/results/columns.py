@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ucav_jsb.faults import FAULT_KINDS
+from ucav_jsb.faults import DIAGNOSIS_KINDS
 from ucav_jsb.units import RAD_TO_DEG
 
 
@@ -60,8 +60,14 @@ DETECTOR_SIGNALS: tuple[Column, ...] = (
     Column("<s>_grade", "–", "the graded output (0, 0.1, … 1), held between accepted values"),
     Column("<s>_observable", "0/1", "1 when the surface carries enough hinge load to estimate"),
     Column("<s>_fault_kind", "code", "the detector's fault kind: "
-           + ", ".join(f"{code} {kind}" for code, kind in enumerate(FAULT_KINDS))
-           + " (`ucav_jsb.faults`)"),
+           + ", ".join(f"{code} {kind}" for code, kind in enumerate(DIAGNOSIS_KINDS))
+           + " (`ucav_jsb.faults`; no_authority: floating or a loss of all of it, which "
+           "the current cannot tell apart)"),
+    Column("<s>_calibration_suspect", "0/1", "1 once the robust method's calibration of the "
+           "surface is suspect (its slope at the bound, its line off the design model beyond "
+           "the model's stated uncertainty, or a step inside it): its grade then comes from "
+           "the design model or is withheld (`detector.robust.suspect_grade`); 0 with the "
+           "other methods"),
 )
 # The allocator's side of the command path per surface (present when the run flies
 # control.allocation wls): the command before allocation, and what the allocation assumed.
@@ -71,7 +77,7 @@ ALLOCATION_SIGNALS: tuple[Column, ...] = (
            RAD_TO_DEG),
     Column("<s>_alloc_effectiveness", "–", "the share of the surface's moment the allocator "
            "can command: 1 healthy, 1 − f for a loss it knows of, 0 for a surface out of the "
-           "allocation (stuck, hard-over, floating, oscillatory)"),
+           "allocation (stuck, hard-over, floating, oscillatory, no authority)"),
 )
 # the detector output each of those columns records (the name after "<s>_")
 DETECTOR_KEYS: tuple[str, ...] = tuple(c.name.removeprefix("<s>_") for c in DETECTOR_SIGNALS)

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 # ``recovery`` block is spread into its own columns.
 EVENT_COLUMNS = ("surface", "at_s", "failure_rate", "expected_grade", "detected_grade",
                  "detected_failure_rate", "detection_time_s", "outcome",
-                 "reallocation_time_s", *RECOVERY_KEYS)
+                 "reallocation_time_s", "calibration_suspect", *RECOVERY_KEYS)
 FALSE_ALARM_COLUMNS = ("surface", "time_s", "grade", "failure_est")
 
 
@@ -88,6 +88,12 @@ class RunResult:
         flat = [{**{k: v for k, v in e.items() if k != "recovery"}, **(e.get("recovery") or {})}
                 for e in self.summary.get("events") or []]
         return _frame(flat, EVENT_COLUMNS)
+
+    @property
+    def calibration_suspect(self) -> list[str]:
+        """The surfaces whose calibration the detector found suspect (the robust method's
+        ``calibration_suspect``: their grades come from the design model or are withheld)."""
+        return [e["surface"] for e in self.summary.get("calibration_suspect") or []]
 
     @property
     def false_alarms(self) -> pd.DataFrame:

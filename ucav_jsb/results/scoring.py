@@ -9,6 +9,10 @@ Rules (documented in the README, a test per rule in tests/test_metrics.py):
 - An event has a ``kind`` (default ``loss``). A loss event's right output is kind loss (or
   none, at grade 0) with the nearest grade step to the true failure rate (either neighbour
   when the truth lies on a half step); any other kind's right output names that kind.
+  ``no_authority`` (the detector's class for a surface whose current shows no hinge load,
+  with the candidates floating and loss) is right for a floating event and for a loss whose
+  right grade is within one grade step of 1: to the allocator both are a surface with no
+  authority left, which it takes out of the allocation.
 - The detection time runs from the damage to the first output in the window that is right
   (None when none is); ``first_output_s`` to the first output, right or not;
   ``kind_time_s`` to the first output that names the event's kind (for loss: kind loss,
@@ -42,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from ucav_jsb.faults import FAULT_CODE, FAULT_KINDS
+from ucav_jsb.faults import DIAGNOSIS_CODE, DIAGNOSIS_KINDS, FAULT_CODE
 
 DETECTION_WINDOW_S = 5.0
 # The truth's observability test: a running RMS of the true hinge current over this window,
@@ -63,6 +67,17 @@ OUTCOMES = ("detected", "unstable", "wrong_grade", "wrong_kind", "missed", "unob
 # Outcomes that count in detection rates and detection-time statistics.
 FLOWN_OUTCOMES = ("detected", "unstable", "wrong_grade", "wrong_kind", "missed",
                   "unobservable")
+
+_NO_AUTHORITY = DIAGNOSIS_CODE["no_authority"]
+
+
+def no_authority_right(kind: str, expected: set[float], step: float) -> bool:
+    """Whether a no_authority diagnosis is right for an event of ``kind`` whose right grades
+    (a loss) are ``expected``: floating, or a loss within one grade step of all of it."""
+    if kind == "floating":
+        return True
+    return kind == "loss" and bool(expected) and max(expected) >= 1.0 - step - 1e-9
+
 
 # time_s, surface index, accepted value, grade[, kind code]
 Output = tuple[float, int, float, float] | tuple[float, int, float, float, int]
@@ -145,10 +160,17 @@ def score_events(events: list[dict[str, Any]], outputs: list[Output], step: floa
             if o[1] == si and o[0] <= t0:
                 grade_before = o[3]
 
+        no_auth_ok = no_authority_right(kind, exp, step)
+
         def right(o: tuple) -> bool:
+            if _kind_of(o) == _NO_AUTHORITY:
+                return no_auth_ok
             if kind == "loss":
                 return _kind_of(o) in loss_like and round(o[3], 10) in exp
             return _kind_of(o) == code
+
+        def names_kind(o: tuple) -> bool:
+            return _kind_of(o) == code or (_kind_of(o) == _NO_AUTHORITY and no_auth_ok)
 
         mine = [(k, o) for k, o in enumerate(outputs) if o[1] == si and t0 < o[0] < t_next]
         first = next(((k, o) for k, o in mine if o[0] <= t_end), None)
@@ -158,7 +180,7 @@ def score_events(events: list[dict[str, Any]], outputs: list[Output], step: floa
             rest = [k for k, _ in mine if k > k0]
             owned.update([k0, *rest])
             hit = next((q for _, q in mine if q[0] <= t_end and right(q)), None)
-            kind_hit = next((q for _, q in mine if q[0] <= t_end and _kind_of(q) == code), None)
+            kind_hit = next((q for _, q in mine if q[0] <= t_end and names_kind(q)), None)
             named = _kind_of(o)
             if right(o):
                 outcome = "unstable" if rest else "detected"
@@ -166,7 +188,7 @@ def score_events(events: list[dict[str, Any]], outputs: list[Output], step: floa
                 outcome = "wrong_grade"
             else:
                 outcome = "wrong_kind"
-            out.update(detected_kind=FAULT_KINDS[named], detected_grade=round(g, 10),
+            out.update(detected_kind=DIAGNOSIS_KINDS[named], detected_grade=round(g, 10),
                        detected_failure_rate=o[2], first_output_s=t - t0,
                        detection_time_s=None if hit is None else hit[0] - t0,
                        kind_time_s=None if kind_hit is None else kind_hit[0] - t0,
@@ -195,7 +217,7 @@ def score_events(events: list[dict[str, Any]], outputs: list[Output], step: floa
                 out["outcome"] = "missed"
         scored.append(out)
     false_alarms = [{"surface": surfaces[o[1]], "time_s": o[0], "grade": round(o[3], 10),
-                     "failure_est": o[2], "kind": FAULT_KINDS[_kind_of(o)]}
+                     "failure_est": o[2], "kind": DIAGNOSIS_KINDS[_kind_of(o)]}
                     for k, o in enumerate(outputs) if k not in owned]
     return scored, false_alarms
 
@@ -203,12 +225,16 @@ def score_events(events: list[dict[str, Any]], outputs: list[Output], step: floa
 def score_flight(events: list[dict[str, Any]], outputs: list[Output], grade_step: float,
                  time_s: np.ndarray, truth_current_a: dict[str, np.ndarray],
                  truth_error_deg: dict[str, np.ndarray] | None = None, *,
-                 surfaces: Sequence[str]) -> dict[str, Any]:
+                 surfaces: Sequence[str],
+                 suspect_s: dict[str, float] | None = None) -> dict[str, Any]:
     """Score a flown record: the scenario's scheduled ``events``, the detector's diagnosis
     ``outputs``, the record's ``time_s``, the true hinge current |H|/(N C_m) per surface and
     (for the jam kinds' observability) the true tracking error |delta_cmd - delta| in deg.
-    Returns the summary's ``events`` (with outcomes), ``false_alarms``, ``regrades`` (total)
-    and ``detector_outputs``."""
+    ``suspect_s``: per surface the time the detector found its calibration suspect (absent:
+    never). Returns the summary's ``events`` (with outcomes, and ``calibration_suspect``:
+    whether the surface's calibration was suspect by the end of the event's window),
+    ``false_alarms``, ``regrades`` (total), ``detector_outputs`` and ``calibration_suspect``
+    (``{surface, time_s}`` per suspect surface)."""
     truth = {s: (time_s, cur) for s, cur in truth_current_a.items()}
     err = None if truth_error_deg is None else {s: (time_s, e)
                                                  for s, e in truth_error_deg.items()}
@@ -217,9 +243,15 @@ def score_flight(events: list[dict[str, Any]], outputs: list[Output], grade_step
     outputs = [o for o in outputs if o[0] <= end + 1e-9]
     scored, false_alarms = score_events(events, outputs, grade_step, truth, end, err,
                                         surfaces=surfaces)
+    suspect = {s: t for s, t in (suspect_s or {}).items() if t <= end + 1e-9}
+    for e in scored:
+        t = suspect.get(e["surface"])
+        e["calibration_suspect"] = t is not None and t <= e["at_s"] + DETECTION_WINDOW_S
     return {"events": scored, "false_alarms": false_alarms,
             "regrades": sum(e["regrades"] for e in scored),
             "detector_outputs": [{"time_s": o[0], "surface": surfaces[o[1]],
                                   "failure_est": None if math.isnan(o[2]) else o[2],
-                                  "grade": round(o[3], 10), "kind": FAULT_KINDS[_kind_of(o)]}
-                                 for o in outputs]}
+                                  "grade": round(o[3], 10),
+                                  "kind": DIAGNOSIS_KINDS[_kind_of(o)]}
+                                 for o in outputs],
+            "calibration_suspect": [{"surface": s, "time_s": t} for s, t in suspect.items()]}

@@ -14,14 +14,14 @@ import numpy as np
 if TYPE_CHECKING:  # pandas is imported on use: the sweep's worker processes never build tables
     import pandas as pd
 
-from ucav_jsb.faults import FAULT_KINDS
+from ucav_jsb.faults import DIAGNOSIS_KINDS, FAULT_KINDS, NO_AUTHORITY
 from ucav_jsb.results.intervals import poisson_rate_interval, wilson_interval
 from ucav_jsb.results.recovery import RECOVERY_KEYS
 from ucav_jsb.results.scoring import FLOWN_OUTCOMES, OUTCOMES
 
 EVENT_KEYS = ("surface", "at_s", "kind", "failure_rate", "detected_kind", "detected_grade",
               "detected_failure_rate", "detection_time_s", "kind_time_s", "outcome",
-              "regrades", "reallocation_time_s")
+              "regrades", "reallocation_time_s", "calibration_suspect")
 SUMMARY_COLUMNS = ["index", "case_id", "run", "seed", "status", "error", *EVENT_KEYS,
                    *RECOVERY_KEYS, "false_alarms", "sim_time_s", "wall_time_s"]
 # the grid keys go between the case's identity and its outcome
@@ -123,6 +123,8 @@ def _rates(events: list[dict[str, Any]], records: list[dict[str, Any]]) -> dict[
 
 
 NO_OUTPUT = "no output"
+# a first output that was right (no_authority is a right kind where scoring says so)
+RIGHT = ("detected", "unstable")
 
 
 def _event_kind(e: dict[str, Any]) -> str:
@@ -132,7 +134,7 @@ def _event_kind(e: dict[str, Any]) -> str:
 def kind_confusion(events: list[dict[str, Any]]) -> dict[str, dict[str, int]]:
     """True kind x the kind of the first output in the event's window ('no output' when there
     was none), counts over the flown events that were observable to the truth."""
-    cols = [*FAULT_KINDS, NO_OUTPUT]
+    cols = [*DIAGNOSIS_KINDS, NO_OUTPUT]
     out = {k: dict.fromkeys(cols, 0) for k in FAULT_KINDS[1:]}
     for e in events:
         if e.get("outcome") not in FLOWN_OUTCOMES or e.get("outcome") == "unobservable":
@@ -171,7 +173,8 @@ def kind_rates(events: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         evs = [e for e in events if _event_kind(e) == kind
                and e.get("outcome") in FLOWN_OUTCOMES]
         obs = [e for e in evs if e.get("outcome") != "unobservable"]
-        right = [e for e in obs if e.get("detected_kind") == kind]
+        right = [e for e in obs if e.get("detected_kind") == kind
+                 or (e.get("detected_kind") == NO_AUTHORITY and e.get("outcome") in RIGHT)]
         times = [e["kind_time_s"] for e in right if e.get("kind_time_s") is not None]
         row = {"flown_events": len(evs), "observable_events": len(obs),
                "right_kind": len(right), "right_kind_pct": _pct(len(right), len(obs)),

@@ -35,7 +35,8 @@ Reconfiguration (``control.reconfigure``), per surface:
   (for a surface not linear in its deflection, the onboard model's moment itself:
   ``FlightComputer._pin_correction``);
 - floating: leaves the allocation with its column zeroed (its moment is unknown, taken as
-  zero mean), its command held where it was;
+  zero mean), its command held where it was; so does no_authority, the detector's class for
+  a surface whose current shows no hinge load (floating, or a loss of all of it);
 - oscillatory: leaves the allocation, its command held where it was when diagnosed, so the
   mean of the oscillation about that command is a known moment fed forward;
 - motor: the rate limit times the winding's remaining torque constant (from the truth, or
@@ -68,7 +69,7 @@ from numba import njit
 from ucav_jsb.control import ControlEffectiveness, WlsAllocator
 from ucav_jsb.detector.airdata import pitot_mach, pitot_qbar
 from ucav_jsb.detector.isa import GAMMA, R_AIR, isa_density, isa_temperature_pressure
-from ucav_jsb.faults import FAULT_CODE, FAULT_KINDS
+from ucav_jsb.faults import DIAGNOSIS_CODE, DIAGNOSIS_KINDS, FAULT_CODE
 from ucav_jsb.units import SLUGFT2_TO_KGM2
 
 # How often B follows the flight condition: several times the airframe's short-period and
@@ -115,8 +116,11 @@ N_AXIS_ROWS = 4
 
 _LOSS = FAULT_CODE["loss"]
 _PIN_OF_KIND = {FAULT_CODE["stuck"]: PIN_MEASURED, FAULT_CODE["hardover"]: PIN_MEASURED,
-                FAULT_CODE["floating"]: PIN_HELD, FAULT_CODE["oscillatory"]: PIN_HELD}
-_FLOATING = FAULT_CODE["floating"]
+                FAULT_CODE["floating"]: PIN_HELD, FAULT_CODE["oscillatory"]: PIN_HELD,
+                DIAGNOSIS_CODE["no_authority"]: PIN_HELD}
+# kinds whose surface keeps no authority: its column zeroed (no_authority is floating's
+# treatment, the one safe for both of its candidate kinds)
+_NO_MOMENT = (FAULT_CODE["floating"], DIAGNOSIS_CODE["no_authority"])
 _MOTOR = FAULT_CODE["motor"]
 _JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -568,7 +572,7 @@ class FlightComputer:
         for j in range(len(self.surfaces)):
             kind = int(kinds[j])
             f = min(max(float(losses[j]), 0.0), 1.0)
-            scale = 0.0 if kind == _FLOATING else 1.0 - f
+            scale = 0.0 if kind in _NO_MOMENT else 1.0 - f
             pin = _PIN_OF_KIND.get(kind, PIN_NONE)
             rate = max(MOTOR_RATE_FLOOR, min(1.0, float(motor[j]))) if kind == _MOTOR else 1.0
             if (kind, scale, pin, rate) == (int(self.kind[j]), float(self.scale[j]),
@@ -585,7 +589,7 @@ class FlightComputer:
             self.reach[j] = self._rate_dt[j] * rate
             if kind_changed or log_losses:
                 self.reallocations.append({"time_s": t, "surface": self.surfaces[j],
-                                           "kind": FAULT_KINDS[kind], "failure_rate": f})
+                                           "kind": DIAGNOSIS_KINDS[kind], "failure_rate": f})
             changed = True
         if changed:
             self._refresh()
