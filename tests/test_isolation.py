@@ -375,3 +375,45 @@ def test_the_aileron_pair_is_probed_in_phase_so_its_roll_input_cancels() -> None
     assert amplitude(r_left - r_right) > 0.95
     assert amplitude(r_left + r_right) < 0.01
     assert float(rolled["p_dps"].abs().max()) > 0.5
+
+
+def _still_surface(config, load_sd_a: float, duration_s: float = 6.0) -> list:
+    """The fault isolation alone (no JSBSim, no estimator) on every surface held still at
+    2 deg, tracking its command, while the model's load current swings about 26 mA with
+    standard deviation load_sd_a and the measured current stays at the load's mean: what a
+    jam does, and what a healthy resting shaft does while its load changes by less than its
+    friction band (Coulomb friction is set-valued at rest). Returns the namings."""
+    from test_detector import AIRCRAFT
+
+    from ucav_jsb.detector import OnboardModel
+
+    model = OnboardModel.from_aircraft(AIRCRAFT)
+    dt = 0.001
+    iso = FaultIsolator(config, model, dt)
+    n_s = len(SURFACES)
+    pos = np.full(n_s, math.radians(2.0))
+    for k in range(round(duration_s / dt)):
+        x = 0.026 + load_sd_a * math.sqrt(2.0) * math.sin(2.0 * math.pi * 0.5 * k * dt)
+        est = {"current_model_a": np.full(n_s, x), "failure_est": np.zeros(n_s),
+               "observable": np.ones(n_s), "grade": np.zeros(n_s),
+               "uncertainty": np.full(n_s, 0.05)}
+        iso.update(np.full(n_s, 0.026), pos, pos, est)
+    return iso.events
+
+
+def test_a_resting_shafts_friction_is_not_a_jam() -> None:
+    # A load swinging 8 mA (sd) while the current stays: the paper method's still-position
+    # test names it stuck; with the robust method's stated friction uncertainty (3 x 0.03 N m
+    # motor side, 19 mA on the ucav's motors) a resting shaft may hold that much load with no
+    # change of current, so it is not named. A load swinging 60 mA, well beyond the friction
+    # band, is a jam to both.
+    from ucav_jsb.detector import DetectorConfig
+
+    paper, robust = DetectorConfig(method="paper"), DetectorConfig(method="robust")
+    band = 3.0 * robust.robust.friction_prior_nm / 4.6582  # the ucav's C_m, actuators.yaml
+    assert 0.008 < band
+    stuck = FAULT_CODE["stuck"]
+    assert {c for _, _, c in _still_surface(paper, 0.008)} == {stuck}
+    assert _still_surface(robust, 0.008) == []
+    assert {(i, c) for _, i, c in _still_surface(robust, 0.06)} == {
+        (i, stuck) for i in range(len(SURFACES))}
