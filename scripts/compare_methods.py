@@ -1,15 +1,22 @@
 #!/usr/bin/env python3
 """The detector's methods side by side on the same flights: the paper's and the robust method
-(servo current) and the motion method (the aircraft's motion), scored the same strict way.
+(servo current), the motion method (the aircraft's motion) and the fused method (both, per
+surface), scored the same strict way.
 
     python scripts/compare_methods.py --workers 2            # all: docs/detector/compare_table.md
     python scripts/compare_methods.py --quick --out /tmp/c   # a few cases per sweep
     python scripts/compare_methods.py --resume               # reuse finished cases in --work
+    python scripts/compare_methods.py --tuning --methods robust motion fused --out /tmp/t.md
 
 Each sweep file (``sweep_damage``, ``sweep_uncertainty``, ``sweep_faults``,
-``sweep_flying_wing``) flies once per method with ``detector.method`` replaced in its base:
-every case, draw and other setting is the file's, so the cases pair across methods. The paper's
-Fig. 7 scenario flies with each method too. The table it writes, one row per sweep and method:
+``sweep_flying_wing``) and each file of the validation set (``scenarios/validation/``, the
+ucav's and the flying wing's losses, other faults and healthy flights on the perfect and the
+uncertain plant; the ``_paper`` twins differ only in the method) flies once per method with
+``detector.method`` replaced in its base: every case, draw and other setting is the file's,
+so the cases pair across methods. The validation set flies every ``--validation-every``-th
+case of each file (default VALIDATION_EVERY; 1 flies all of it), which the table's caption
+states. The paper's Fig. 7 scenario flies with each method too. The table it writes, one row
+per sweep and method:
 
 - detected, of observable: events graded right and held, of the flown events the truth calls
   observable (``ucav_jsb.results.scoring``: the true hinge current, or for the jam kinds the
@@ -24,9 +31,13 @@ Fig. 7 scenario flies with each method too. The table it writes, one row per swe
 
 Then detected of observable by surface group, and on the fault sweep the share of each fault
 kind named right. Options: ``--out FILE`` (default docs/detector/compare_table.md, which the
-comparison page includes), ``--work DIR`` (default out/compare), ``--workers N`` (default 2),
-``--quick`` (every 30th case of each sweep and Fig. 7 to 3 s after its first hit),
-``--resume``. The wall time is printed at the end and written under the table.
+comparison page includes; with ``--tuning``, tuning.md in the work folder), ``--work DIR``
+(default out/compare), ``--workers N`` (default 2), ``--methods`` (default all four),
+``--validation-every N``, ``--quick`` (every 30th case of each sweep, every 60th of each
+validation file, and Fig. 7 to 3 s after its first hit), ``--tuning`` (only the tuning
+subsets the motion and the fused method were tuned on: every 5th case of sweep_damage, every
+8th of sweep_uncertainty; no Fig. 7, validation set or cost), ``--resume``. The wall time is
+printed at the end and written under the table.
 """
 
 from __future__ import annotations
@@ -54,11 +65,17 @@ from ucav_jsb.results.files import atomic_write_text  # noqa: E402
 from ucav_jsb.results.sweep_summary import event_rows, headline  # noqa: E402
 
 SCENARIOS = REPO / "scenarios"
-METHODS = ("paper", "robust", "motion")
+METHODS = ("paper", "robust", "motion", "fused")
 SWEEPS = ("sweep_damage.yaml", "sweep_uncertainty.yaml", "sweep_faults.yaml",
           "sweep_flying_wing.yaml")
+VALIDATION = tuple(f"validation/{a}_{p}.yaml" for a in ("ucav", "flying_wing")
+                   for p in ("losses", "faults", "healthy_perfect", "healthy_uncertain"))
+VALIDATION_EVERY = 5  # the validation set's share flown by default: every this many-th case
+# The tuning subsets (--tuning): what the motion and the fused method were tuned on
+TUNING = {"sweep_damage.yaml": 5, "sweep_uncertainty.yaml": 8}
 FIG7 = "paper_fig7_constant.yaml"
 QUICK_EVERY = 30  # --quick flies every this many-th case of a sweep
+QUICK_VALIDATION_EVERY = 60  # ... and of a validation file
 QUICK_FIG7_AFTER_HIT_S = 3.0
 COST_SAMPLES = 5000
 COST_REPEATS = 3
@@ -74,13 +91,16 @@ def with_method(data: dict[str, Any], method: str, in_base: bool) -> dict[str, A
     return d
 
 
-def run_sweep(file: str, method: str, args: argparse.Namespace) -> dict[str, Any]:
+def run_sweep(file: str, method: str, args: argparse.Namespace, every: int = 1
+              ) -> dict[str, Any]:
+    """``file`` flown with ``method``, every ``every``-th case."""
     data = yaml.safe_load((SCENARIOS / file).read_text())
-    sweep = ucav_jsb.load_sweep(with_method(data, method, True), base_dir=SCENARIOS)
-    if args.quick:
+    sweep = ucav_jsb.load_sweep(with_method(data, method, True),
+                                base_dir=(SCENARIOS / file).parent)
+    if every > 1:
         import dataclasses
 
-        sweep = dataclasses.replace(sweep, case_list=sweep.cases()[::QUICK_EVERY])
+        sweep = dataclasses.replace(sweep, case_list=sweep.cases()[::every])
     bar = Progress(f"  {file} {method}")
     t0 = time.perf_counter()
     try:
@@ -178,6 +198,10 @@ def observable(h: dict[str, Any]) -> int:
     return h["flown_events"] - h["outcomes"]["unobservable"]
 
 
+def cost_cell(us: float) -> str:
+    return DASH if us != us else f"{us:.2f}"
+
+
 def main_table(runs: list[dict[str, Any]], costs: dict[tuple[str, str], float]) -> str:
     rows = []
     for r in runs:
@@ -187,13 +211,14 @@ def main_table(runs: list[dict[str, Any]], costs: dict[tuple[str, str], float]) 
                      share(*wrong(h)),
                      times(h["median_detection_s"], h["p95_detection_s"]),
                      per_hour(h["false_alarms"], h["flight_hours"]),
-                     f"{costs[(r['aircraft'], r['method'])]:.2f}"])
+                     cost_cell(costs[(r["aircraft"], r["method"])])])
     return table(["sweep", "method", "cases", "detected, of observable", "wrong, of flown",
                   "median / p95", "false alarms per hour", "µs per sample"], rows)
 
 
 def groups_table(runs: list[dict[str, Any]]) -> str:
     files = list(dict.fromkeys(r["file"] for r in runs))
+    methods = list(dict.fromkeys(r["method"] for r in runs))
     rows = []
     for f in files:
         mine = [r for r in runs if r["file"] == f]
@@ -212,7 +237,7 @@ def groups_table(runs: list[dict[str, Any]]) -> str:
                 cells.append(share(h["outcomes"]["detected"], observable(h)))
             name = g.replace("_", " ") + ("s" if len(members) > 1 else "")
             rows.append([f"`{f}`", name, *cells])
-    return table(["sweep", "surfaces", *(f"{m}: detected, of observable" for m in METHODS)],
+    return table(["sweep", "surfaces", *(f"{m}: detected, of observable" for m in methods)],
                  rows)
 
 
@@ -244,16 +269,38 @@ def fig7_table(flights: list[dict[str, Any]]) -> str:
                   "false alarms"], rows)
 
 
+def command_line(args: argparse.Namespace) -> str:
+    """The options that shape the table, as they would be typed."""
+    words = ["python scripts/compare_methods.py"]
+    if args.quick:
+        words.append("--quick")
+    if args.tuning:
+        words.append("--tuning")
+    if tuple(args.methods) != METHODS:
+        words += ["--methods", *args.methods]
+    if not args.tuning and args.validation_every != VALIDATION_EVERY:
+        words.append(f"--validation-every {args.validation_every}")
+    words.append(f"--workers {args.workers}")
+    return " ".join(words)
+
+
 def render(args: argparse.Namespace, runs, flights, costs, wall_s: float) -> str:
-    stamp = (f"Generated by `python scripts/compare_methods.py"
-             f"{' --quick' if args.quick else ''} --workers {args.workers}` "
+    stamp = (f"Generated by `{command_line(args)}` "
              f"(ucav-jsb {ucav_jsb.__version__}, commit {commit_stamp(REPO)}; "
              f"wall time {wall_s / 60:.1f} min on {args.workers} worker"
              f"{'s' if args.workers != 1 else ''}).")
+    if args.tuning:
+        subsets = ", ".join(f"every {n}th case of `{f}`" for f, n in TUNING.items())
+        return "\n\n".join([stamp, f"**The tuning subsets** ({subsets}), every rate with its "
+                             "95 % interval:", main_table(runs, costs),
+                             "**By surface group:**", groups_table(runs)]) + "\n"
+    every = validation_every(args)
+    flown = "all of its cases" if every == 1 else f"every {every}th case of each file"
     parts = [stamp,
              f"**The paper's Fig. 7** (`scenarios/{FIG7}`, each method):",
              fig7_table(flights),
-             "**The sweeps**, every rate with its 95 % interval:",
+             "**The sweeps** and the validation set (`scenarios/validation/`, "
+             f"{flown}), every rate with its 95 % interval:",
              main_table(runs, costs),
              "**By surface group:**",
              groups_table(runs)]
@@ -268,15 +315,41 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true",
                    help=f"every {QUICK_EVERY}th case of each sweep, a shortened Fig. 7")
-    p.add_argument("--out", type=Path, default=REPO / "docs" / "detector" / "compare_table.md",
-                   help="the table's file (default docs/detector/compare_table.md)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="the table's file (default docs/detector/compare_table.md; with "
+                   "--tuning, tuning.md in --work)")
     p.add_argument("--work", type=Path, default=REPO / "out" / "compare",
                    help="where the sweeps' case folders go (default out/compare)")
     p.add_argument("--workers", type=_at_least_one, default=2,
                    help="local worker processes (default 2)")
     p.add_argument("--resume", action="store_true",
                    help="reuse the cases already finished in --work")
-    return p.parse_args(argv)
+    p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS),
+                   help="the methods to fly (default all)")
+    p.add_argument("--validation-every", type=_at_least_one, default=VALIDATION_EVERY,
+                   help=f"fly every Nth case of each validation file (default "
+                   f"{VALIDATION_EVERY}; 1: all)")
+    p.add_argument("--tuning", action="store_true",
+                   help="only the tuning subsets: every 5th case of sweep_damage, every 8th "
+                   "of sweep_uncertainty")
+    args = p.parse_args(argv)
+    if args.out is None:
+        args.out = (args.work / "tuning.md" if args.tuning
+                    else REPO / "docs" / "detector" / "compare_table.md")
+    return args
+
+
+def validation_every(args: argparse.Namespace) -> int:
+    return max(args.validation_every, QUICK_VALIDATION_EVERY) if args.quick else \
+        args.validation_every
+
+
+def plan(args: argparse.Namespace) -> list[tuple[str, int]]:
+    """The files to fly and every how many-th case of each."""
+    if args.tuning:
+        return list(TUNING.items())
+    return ([(f, QUICK_EVERY if args.quick else 1) for f in SWEEPS]
+            + [(f, validation_every(args)) for f in VALIDATION])
 
 
 def _at_least_one(text: str) -> int:
@@ -289,20 +362,21 @@ def _at_least_one(text: str) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     t0 = time.perf_counter()
+    methods = tuple(args.methods)
     flights = []
-    for m in METHODS:
+    for m in methods if not args.tuning else ():
         print(f"[Fig. 7, {m}]", file=sys.stderr, flush=True)
         flights.append(fly_fig7(m, args))
     runs = []
-    for f in SWEEPS:
-        for m in METHODS:
+    for f, every in plan(args):
+        for m in methods:
             print(f"[{f}, {m}]", file=sys.stderr, flush=True)
-            runs.append(run_sweep(f, m, args))
-    costs = {}
+            runs.append(run_sweep(f, m, args, every))
+    costs: dict[tuple[str, str], float] = {}
     for aircraft in dict.fromkeys(r["aircraft"] for r in runs):
-        flight = captured_flight(aircraft, COST_SAMPLES)
-        for m in METHODS:
-            costs[(aircraft, m)] = cost_us(m, flight)
+        flight = None if args.tuning else captured_flight(aircraft, COST_SAMPLES)
+        for m in methods:
+            costs[(aircraft, m)] = float("nan") if flight is None else cost_us(m, flight)
     wall = time.perf_counter() - t0
     args.out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out, render(args, runs, flights, costs, wall))
