@@ -60,7 +60,7 @@ ENTRY_KERNELS: dict[str, tuple[str, ...]] = {
               "ucav_jsb.detector.fused:_arbitrate", "ucav_jsb.sim.lockstep:_record_detector"),
     # control.allocation wls: the flight computer's own kernels (the allocator's and the
     # onboard B's, in ucav_jsb.control, are compiled by the same warm-up)
-    "wls": ("ucav_jsb.sim.flight_computer:_prepare",
+    "wls": ("ucav_jsb.sim.lockstep:_step_kernel_wls", "ucav_jsb.sim.flight_computer:_allocate_here",
             "ucav_jsb.sim.flight_computer:_allocation_matrices",
             "ucav_jsb.sim.flight_computer:_changed", "ucav_jsb.sim.flight_computer:_raw_scales"),
 }

@@ -67,10 +67,13 @@ import numpy as np
 from numba import njit
 
 from ucav_jsb.control import ControlEffectiveness, WlsAllocator
+from ucav_jsb.control.allocation import allocate_step
 from ucav_jsb.detector.airdata import pitot_mach, pitot_qbar
 from ucav_jsb.detector.isa import GAMMA, R_AIR, isa_density, isa_temperature_pressure
 from ucav_jsb.faults import DIAGNOSIS_CODE, DIAGNOSIS_KINDS, FAULT_CODE
 from ucav_jsb.units import SLUGFT2_TO_KGM2
+
+from .packed import pack, unpack, view1, view2
 
 # How often B follows the flight condition: several times the airframe's short-period and
 # Dutch-roll frequencies (1-3 Hz), so the schedule lags the q-bar and alpha it follows by
@@ -187,6 +190,47 @@ def _prepare(b_healthy, b_scaled, gain, axis, surf, u_prev, pin, measured_rad, c
         command[j] = cand[j]
         u_prev[j] = cand[j]
     return True
+
+
+# The per-step arrays of the flight computer and of its allocator in one buffer (see
+# ucav_jsb.sim.packed), so that a step is one compiled call with it, the measured positions
+# and the command: slots in the order FlightComputer packs them. The allocator's working set
+# is kept as float64 there (its codes -1, 0, 1 exactly).
+(F_B, F_B_SCALED, F_GAIN, F_AXIS, F_SURF, F_U, F_PIN, F_HEALTHY, F_ACTIVE, F_A, F_RHS,
+ F_RESIDUAL, F_QR, F_Y, F_DIAG, F_STEP, F_AXIS_WEIGHTS, F_SURFACE_WEIGHTS, F_PAR,
+ F_USED) = range(20)
+N_F_SLOTS = 20
+P_EPSILON, P_MAX_ITERATIONS, P_ITERATIONS = range(3)  # F_PAR's entries
+
+
+@njit(**_JIT)
+def _allocate(fbuf, measured_rad, command):
+    """One step of allocation in one call: ``_prepare``, and when its shortcut does not hold
+    the allocator's solve (``WlsAllocator.solve``'s problem, preferring the law's command),
+    whose answer becomes ``command``. Returns whether the solver ran."""
+    surf = view2(fbuf, F_SURF)
+    axis = view2(fbuf, F_AXIS)
+    u = view1(fbuf, F_U)
+    if _prepare(view2(fbuf, F_B), view2(fbuf, F_B_SCALED), view2(fbuf, F_GAIN), axis, surf,
+                u, view1(fbuf, F_PIN), measured_rad, command, view1(fbuf, F_HEALTHY)):
+        return False
+    par = view1(fbuf, F_PAR)
+    par[P_ITERATIONS] = allocate_step(
+        view2(fbuf, F_B_SCALED), axis[A_DEMAND], surf[S_U_LAW], surf[S_LO], surf[S_HI],
+        view1(fbuf, F_AXIS_WEIGHTS), view1(fbuf, F_SURFACE_WEIGHTS), par[P_EPSILON],
+        int(par[P_MAX_ITERATIONS]), u, view1(fbuf, F_ACTIVE), view2(fbuf, F_A),
+        view1(fbuf, F_RHS), view1(fbuf, F_RESIDUAL), view2(fbuf, F_QR), view1(fbuf, F_Y),
+        view1(fbuf, F_DIAG), view1(fbuf, F_STEP))
+    for j in range(command.shape[0]):
+        command[j] = u[j]
+    return True
+
+
+@njit(**_JIT)
+def _allocate_here(fbuf, measured_rad, command):
+    """``_allocate`` called from Python (``FlightComputer.step``, on the steps the lockstep's
+    kernel leaves to it); the lockstep's kernel calls ``_allocate`` itself."""
+    return _allocate(fbuf, measured_rad, command)
 
 
 @njit(**_JIT)
@@ -437,6 +481,32 @@ class FlightComputer:
         self._pending: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
         self.reallocations: list[dict[str, Any]] = []
         self.solver_calls = 0
+        al = self._alloc
+        par = np.zeros(3)
+        par[P_EPSILON], par[P_MAX_ITERATIONS] = al.epsilon, al.max_iterations
+        fbuf, _ = pack([self._b, self._b_scaled, self._gain, self._axis, self._surf, al.u,
+                        self.pin, self._healthy, al.active, al._a, al._rhs, al._residual,
+                        al._qr, al._y, al._diag, al._step, al.axis_weights,
+                        al.surface_weights, par, self.effectiveness_used])
+        self._move_to(fbuf)
+
+    def _move_to(self, fbuf: np.ndarray) -> None:
+        """The per-step arrays, the allocator's among them, as views of ``fbuf`` (its solve
+        then works in the same arrays as the compiled step)."""
+        self._fbuf = fbuf
+        al = self._alloc
+        (self._b, self._b_scaled, self._gain, self._axis, self._surf, al.u, self.pin,
+         self._healthy, al.active, al._a, al._rhs, al._residual, al._qr, al._y, al._diag,
+         al._step, al.axis_weights, al.surface_weights, _,
+         self.effectiveness_used) = unpack(fbuf, N_F_SLOTS)
+        self.u_prev = al.u
+        self.u_law = self._surf[S_U_LAW]
+        self.travel_lo, self.travel_hi = self._surf[S_TRAVEL_LO], self._surf[S_TRAVEL_HI]
+        self.reach, self.pin_rad = self._surf[S_REACH], self._surf[S_PIN]
+        self._lo, self._hi = self._surf[S_LO], self._surf[S_HI]
+        self._axis_scale, self._correction = self._axis[A_SCALE], self._axis[A_CORRECTION]
+        self._demand = self._axis[A_DEMAND]
+        self._bound = None
 
     # -- B -------------------------------------------------------------------------------------
 
@@ -484,10 +554,7 @@ class FlightComputer:
         """The per-step calls' arguments, which are the same arrays every step (the lockstep's
         command buffer and the sample's reused buffers)."""
         self._bound = command_rad
-        measured = self.u_prev if self._positions is None else self._positions
-        self._prepare_args = (self._b, self._b_scaled, self._gain, self._axis, self._surf,
-                              self.u_prev, self.pin, measured, command_rad, self._healthy)
-        self._solve_args = (self._b_scaled, self._demand, self._lo, self._hi, self.u_law)
+        self._measured = self.u_prev if self._positions is None else self._positions
 
     def step(self, k: int, command_rad: np.ndarray, sample: Any) -> None:
         """Allocate step ``k``: ``command_rad`` holds the control law's command on entry and
@@ -507,10 +574,8 @@ class FlightComputer:
                 self._apply(k * self.dt_s, kinds, losses, motor, log_losses=True)
         if k % self._schedule_steps == 0:
             self._build_b()
-        if _prepare(*self._prepare_args):
-            return
-        command_rad[:] = self._alloc.solve(*self._solve_args)
-        self.solver_calls += 1
+        if _allocate_here(self._fbuf, self._measured, command_rad):
+            self.solver_calls += 1
 
     # -- the diagnosis -------------------------------------------------------------------------
 

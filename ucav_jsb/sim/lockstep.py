@@ -43,6 +43,7 @@ from ucav_jsb.config.plant import Plant, surface_values
 from .actuator import (B_STATE, ROW_ACTUATOR_POSITION, ROW_CURRENT, ROW_POSITION,
                        ActuatorBank, bank_step_packed, load_actuator_params)
 from .airframe import JSBSIM_GAMMA, Airframe, AirframeError
+from .flight_computer import F_SURF, F_USED, S_U_LAW, _allocate
 from .packed import pack, unpack, view1, view2
 from .sensors import N_FLIGHT, NOISE_BLOCK_SAMPLES, S_BUF, Sample, SensorSuite, sample_packed
 from .stepcontrol import FaultTruth, StepControl, end_fault, start_fault
@@ -236,8 +237,9 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     # step kernel fills with plain copies (SI, radians); reordered and converted to the
     # documented columns once at the end.
     raw = np.full((n_rows, raw_width(with_det, surfaces)), np.nan)
-    # the allocator's columns, beside the kernel's row (ALLOCATION_SIGNALS' blocks)
-    raw_alloc = np.full((n_rows, 2 * n_s), np.nan) if with_alloc else None
+    # the allocator's columns, beside the kernel's row (ALLOCATION_SIGNALS' blocks), which
+    # the kernel fills as well
+    raw_alloc = np.full((n_rows, 2 * n_s), np.nan) if with_alloc else _NO_RECORD
     # The detector's output arrays in DETECTOR_KEYS order, which the record reads each row:
     # NaN until it has given its first outputs, then those of the mapping it last returned
     # (its arrays are reused buffers; a mapping returned again is not looked up again).
@@ -250,14 +252,22 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     getters, in_scale = af.step_inputs()
     setters = af.position_setters()
     lk = _LockstepArrays(n_s, in_scale, dt, n_steps, stride, sensors.steps_per_sample,
-                         probe is not None)
+                         probe is not None, with_alloc)
     kernel_bank = isinstance(bank, ActuatorBank)
-    arena, (bank_part, sensors_part, lk_part, raw) = pack(
-        [bank._buf if kernel_bank else _NO_BANK, sensors._packed, lk.buf, raw])
+    # The flight computer's allocator (control.allocation wls) sits between the control
+    # law's command and everything downstream of it; None flies the aircraft's mixer.
+    fc = (_flight_computer(scenario, design_params, dt, np.array(af.read_surfaces()[:n_s]))
+          if with_alloc else None)
+    truth_fc = fc if fc is not None and fc.mode == "truth" else None
+    arena, (bank_part, sensors_part, lk_part, raw, fc_part, raw_alloc) = pack(
+        [bank._buf if kernel_bank else _NO_BANK, sensors._packed, lk.buf, raw,
+         _NO_BANK if fc is None else fc._fbuf, raw_alloc])
     if kernel_bank:
         bank.move_to(bank_part)
     sensors.move_to(sensors_part)
     lk.move_to(lk_part)
+    if fc is not None:
+        fc._move_to(fc_part)
     inputs, fstate, cmd, hinge = lk.inputs, lk.flight_state, lk.command, lk.hinge
     inputs[:] = [g() for g in getters]
     _step_kernel(arena, 0, _CONVERT)
@@ -268,10 +278,6 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     pitch_sp, roll_sp, head_sp, speed_sp = lk.setpoints
     sp_by_step = lk.setpoints.T
     lk.copy_bank(bank)
-    # The flight computer's allocator (control.allocation wls) sits between the control
-    # law's command and everything downstream of it; None flies the aircraft's mixer.
-    fc = _flight_computer(scenario, design_params, dt, cmd) if with_alloc else None
-    truth_fc = fc if fc is not None and fc.mode == "truth" else None
     # control.law generic: the designed law writes the command the aircraft's law would
     law = (_generic_law(scenario, design_params, sensors, af, trim, pos0)
            if scenario.control.law == "generic" else None)
@@ -288,7 +294,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     set_sp = af.set_setpoints
     run = af.fdm.run
     per_sample = sensors.steps_per_sample
-    step = _step_kernel
+    step = _step_kernel if fc is None else _step_kernel_wls
     call = operator.call
     # the readings go straight into the kernel's buffer as doubles (numpy's assignment from
     # a list converts element by element, several times slower)
@@ -298,12 +304,17 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     ctl = None if step_hook is None else StepControl(
         af, dt, n_steps, stride, cmd, bank, fstate, failure_true, events,
         (pitch_sp, roll_sp, head_sp), truth)
-    # Python work inside a step: between the sample and the record (the flight computer, the
-    # detector, a watcher), and between the record and the actuators (the hook, the bench)
-    consumers = (fc is not None or detector is not None or on_sample is not None
-                 or law is not None)
+    # Python work inside a step: between the sample and the record (the detector, a watcher,
+    # the generic law, and the flight computer on a step that rebuilds B or applies a
+    # change: on the others the kernel allocates), and between the record and the actuators
+    # (the hook, the bench)
+    watchers = detector is not None or on_sample is not None or law is not None
+    consumers = watchers or fc is not None
     between = ctl is not None or not kernel_bank
     first_phase = _SAMPLE if consumers else _SAMPLE | _RECORD
+    fc_python = fc is not None
+    fc_every = fc._schedule_steps if fc is not None else 1
+    fc_in_kernel = fc is not None and law is None and ctl is None and on_sample is None
     next_block_k = 0
     k = 0
     try:
@@ -315,11 +326,17 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                 next_block_k = sensors.prepare(k)
             last = k == n_steps
             damage_now = k >= next_dmg_k
-            if floating and not consumers and not between and not damage_now:
-                af.hinge_damping_nm_s(bank._damping)
             phases = first_phase
+            if fc_in_kernel:
+                fc_python = k % fc_every == 0 or bool(fc._pending)
+                consumers = watchers or fc_python
+                phases = _SAMPLE if consumers else _SAMPLE | _RECORD
+                if not fc_python:
+                    phases |= _ALLOCATE
             if not (consumers or between or damage_now or last):
                 phases |= _ACTUATE
+                if floating:
+                    af.hinge_damping_nm_s(bank._damping)
             # the sensors sample (the potentiometer sits on the gear output: it reads the
             # surface unless it floats), and without Python consumers the record and the
             # actuators follow in the same call
@@ -328,7 +345,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                 sample = sensors.sample_at(k) if k % per_sample == 0 else None
                 if law is not None:
                     law.step(cmd, sample)
-                if fc is not None:
+                if fc_python:
                     fc.step(k, cmd, sample)
                 det_out = detector.update(sample, cmd) if (detector is not None
                                                             and sample is not None) else None
@@ -343,9 +360,6 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                             det_seen = det_out
                             det_rows = tuple(det_out[key] for key in DETECTOR_KEYS)
                         _record_detector(raw[row], det_offset, det_rows)
-                    if raw_alloc is not None:
-                        raw_alloc[row, :n_s] = fc.u_law
-                        raw_alloc[row, n_s:] = fc.effectiveness_used
                 if probe is not None:
                     np.copyto(lk.probe, probe)
                 phases = _RECORD
@@ -415,11 +429,13 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
         left_envelope = exc.left_envelope
     except Exception as exc:  # keep the history whatever went wrong in flight
         error, error_time = f"{type(exc).__name__}: {exc}", k * dt
+    if fc is not None:
+        fc.solver_calls += lk.solver_calls()
     rig_counts = bank.close() if scenario.rig is not None else None
     if progress is not None:
         progress(n_steps, n_steps)
     idx, scale = raw_index_and_scale(with_det, surfaces, with_alloc)
-    if raw_alloc is not None:
+    if with_alloc:
         raw = np.hstack([raw, raw_alloc])
     rec = raw[:lk.rows_recorded()][:, idx] * np.array(scale)
     wall = time.perf_counter() - wall0
@@ -491,12 +507,13 @@ class _LockstepArrays:
     the scalars the kernel needs (``_P_*``)."""
 
     def __init__(self, n_s: int, in_scale: list[float], dt_s: float, n_steps: int,
-                 stride: int, steps_per_sample: int, probing: bool) -> None:
+                 stride: int, steps_per_sample: int, probing: bool, allocating: bool) -> None:
         par = np.zeros(_N_PAR)
         par[_P_DT] = dt_s
         par[_P_STRIDE] = stride
         par[_P_STEPS_PER_SAMPLE] = steps_per_sample
         par[_P_PROBING] = 1.0 if probing else 0.0
+        par[_P_ALLOCATING] = 1.0 if allocating else 0.0
         for j, key in enumerate(ENVELOPE_KEYS):
             par[_P_ENVELOPE + 2 * j: _P_ENVELOPE + 2 * j + 2] = ENVELOPE[key]
         buf, _ = pack([np.zeros(len(in_scale)), in_scale, np.zeros(N_FLIGHT), np.zeros(n_s),
@@ -522,6 +539,9 @@ class _LockstepArrays:
     def rows_recorded(self) -> int:
         return int(self.par[_P_ROWS])
 
+    def solver_calls(self) -> int:
+        return int(self.par[_P_SOLVES])
+
 
 # the lockstep's buffer's slots, in the order _LockstepArrays packs them
 (_L_INPUTS, _L_IN_SCALE, _L_FLIGHT, _L_COMMAND, _L_HINGE, _L_PITOT, _L_POSITION,
@@ -529,20 +549,24 @@ class _LockstepArrays:
  _L_PAR) = range(15)
 _N_SLOTS = 15
 # the one buffer the step kernel takes: the bank's (a placeholder when a bench steps the
-# surface), the sensor suite's, the lockstep's own and the raw record
-_M_BANK, _M_SENSORS, _M_LOCKSTEP, _M_RECORD = range(4)
+# surface), the sensor suite's, the lockstep's own, the raw record, the flight computer's
+# and its record columns (placeholders under the mixer)
+_M_BANK, _M_SENSORS, _M_LOCKSTEP, _M_RECORD, _M_ALLOCATION, _M_ALLOCATION_RECORD = range(6)
 # its scalars: the step [s], the record's stride, steps per sample, whether the servos'
-# command is probed, the rows recorded so far, then ENVELOPE's bounds (low, high per key,
+# command is probed, whether the flight computer allocates, the rows recorded so far, the
+# allocator's solves in the kernel, then ENVELOPE's bounds (low, high per key,
 # ENVELOPE_KEYS order)
-_P_DT, _P_STRIDE, _P_STEPS_PER_SAMPLE, _P_PROBING, _P_ROWS, _P_ENVELOPE = range(6)
+(_P_DT, _P_STRIDE, _P_STEPS_PER_SAMPLE, _P_PROBING, _P_ALLOCATING, _P_ROWS, _P_SOLVES,
+ _P_ENVELOPE) = range(8)
 ENVELOPE_KEYS = ("altitude_m", "airspeed_mps", "alpha_deg", "beta_deg")
 _N_PAR = _P_ENVELOPE + 2 * len(ENVELOPE_KEYS)
 # the step kernel's phases: readings to SI; the sample; the record and the envelope check;
-# the actuators' step
-_CONVERT, _SAMPLE, _RECORD, _ACTUATE = 1, 2, 4, 8
+# the actuators' step; the flight computer's allocation (after the sample)
+_CONVERT, _SAMPLE, _RECORD, _ACTUATE, _ALLOCATE = 1, 2, 4, 8, 16
 # what the kernel returns: the step went on; the flight state became NaN; it left ENVELOPE
 _OK, _NAN, _LEFT = 0, 1, 2
 _NO_BANK = np.zeros(1)  # the bank argument of a step the kernel takes no actuator step in
+_NO_RECORD = np.zeros((1, 1))  # the allocation's record under the mixer
 _JIT = {"cache": True, "nogil": True}
 
 
@@ -591,66 +615,119 @@ def _outside(lbuf, fs):
 
 
 @njit(**_JIT)
-def _step_kernel(arena, k, phases):
-    """The lockstep's step ``k``, as far as ``phases`` say (the module docstring's order):
-    the property readings to SI; the sample, when one is due (``SensorSuite.prepare`` made
-    its noise ready); the record row, every stride, and the NaN and envelope check on it; the
-    actuators' step on the command (plus the probe's offset) and the hinge moments, their
-    outputs kept for the next step. Returns _OK, or _NAN / _LEFT (then no actuator step).
-    ``arena``: the buffers of _M_BANK .. _M_RECORD, packed."""
-    bank_buf = view1(arena, _M_BANK)
+def _sample_phase(arena, k, phases):
+    """The property readings to SI and, with _SAMPLE, the sample when one is due
+    (``SensorSuite.prepare`` made its noise ready)."""
     sbuf = view1(arena, _M_SENSORS)
     lbuf = view1(arena, _M_LOCKSTEP)
     par = view1(lbuf, _L_PAR)
+    o = _convert(lbuf)
+    per = int(par[_P_STEPS_PER_SAMPLE])
+    if phases & _SAMPLE and k % per == 0:
+        raw_in = view1(lbuf, _L_INPUTS)
+        pitot = view1(lbuf, _L_PITOT)
+        pitot[0] = raw_in[o] * view1(lbuf, _L_IN_SCALE)[o]
+        pitot[1] = pitot[0] * _total_over_static(raw_in[o + 1], JSBSIM_GAMMA)
+        row = (k // per) % NOISE_BLOCK_SAMPLES
+        sample_packed(sbuf, view1(lbuf, _L_CURRENT), view1(lbuf, _L_ACTUATOR_POSITION),
+                      view1(lbuf, _L_FLIGHT), pitot[0], pitot[1], True, row)
+
+
+@njit(**_JIT)
+def _record_phase(arena, k):
+    """The record row of step ``k`` when it is on the stride (the flight computer's columns
+    too when it allocates), and the NaN and envelope check on it; returns _OK, _NAN or
+    _LEFT."""
+    sbuf = view1(arena, _M_SENSORS)
+    lbuf = view1(arena, _M_LOCKSTEP)
+    par = view1(lbuf, _L_PAR)
+    stride = int(par[_P_STRIDE])
+    if k % stride != 0:
+        return _OK
+    row = k // stride
+    r = view2(arena, _M_RECORD)[row]
     fs = view1(lbuf, _L_FLIGHT)
     cmd = view1(lbuf, _L_COMMAND)
-    hinge = view1(lbuf, _L_HINGE)
+    n_s = cmd.shape[0]
+    measured = view1(sbuf, S_BUF)
+    r[0] = k * par[_P_DT]
+    o = _put(r, 1, cmd)
+    o = _put(r, o, view1(lbuf, _L_POSITION))
+    o = _put(r, o, measured[n_s:2 * n_s])
+    o = _put(r, o, measured[:n_s])
+    o = _put(r, o, view1(lbuf, _L_CURRENT))
+    o = _put(r, o, view1(lbuf, _L_HINGE))
+    o = _put(r, o, view1(lbuf, _L_FAILURE))
+    o = _put(r, o, view1(lbuf, _L_KIND))
+    o = _put(r, o, fs)
+    o = _put(r, o, view2(lbuf, _L_SETPOINTS)[:, k])
+    par[_P_ROWS] = row + 1
+    if par[_P_ALLOCATING] != 0.0:
+        fbuf = view1(arena, _M_ALLOCATION)
+        ra = view2(arena, _M_ALLOCATION_RECORD)[row]
+        o = _put(ra, 0, view2(fbuf, F_SURF)[S_U_LAW])
+        _put(ra, o, view1(fbuf, F_USED))
+    return _outside(lbuf, fs)
+
+
+@njit(**_JIT)
+def _actuate_phase(arena):
+    """The actuators' step on the command (plus the probe's offset) and the hinge moments,
+    their outputs kept for the next step's sample and record."""
+    bank_buf = view1(arena, _M_BANK)
+    lbuf = view1(arena, _M_LOCKSTEP)
+    par = view1(lbuf, _L_PAR)
+    cmd = view1(lbuf, _L_COMMAND)
+    servo = cmd
+    if par[_P_PROBING] != 0.0:
+        servo = view1(lbuf, _L_SERVO)
+        probe = view1(lbuf, _L_PROBE)
+        for j in range(cmd.shape[0]):
+            servo[j] = cmd[j] + probe[j]
+    bank_step_packed(bank_buf, servo, view1(lbuf, _L_HINGE))
+    st = view2(bank_buf, B_STATE)
+    position = view1(lbuf, _L_POSITION)
+    actuator_position = view1(lbuf, _L_ACTUATOR_POSITION)
+    current = view1(lbuf, _L_CURRENT)
+    for j in range(cmd.shape[0]):  # loops, not slice copies: those compile a shape check
+        position[j] = st[ROW_POSITION, j]
+        actuator_position[j] = st[ROW_ACTUATOR_POSITION, j]
+        current[j] = st[ROW_CURRENT, j]
+
+
+@njit(**_JIT)
+def _step_kernel(arena, k, phases):
+    """The lockstep's step ``k``, as far as ``phases`` say, in the module docstring's order:
+    the readings to SI and the sample (_CONVERT, _SAMPLE), the record row and its checks
+    (_RECORD), the actuators (_ACTUATE). Returns _OK, or _NAN / _LEFT (then no actuator
+    step). ``arena``: the buffers of _M_BANK .. _M_ALLOCATION_RECORD, packed."""
     if phases & (_CONVERT | _SAMPLE):
-        o = _convert(lbuf)
-        per = int(par[_P_STEPS_PER_SAMPLE])
-        if phases & _SAMPLE and k % per == 0:
-            raw_in = view1(lbuf, _L_INPUTS)
-            pitot = view1(lbuf, _L_PITOT)
-            pitot[0] = raw_in[o] * view1(lbuf, _L_IN_SCALE)[o]
-            pitot[1] = pitot[0] * _total_over_static(raw_in[o + 1], JSBSIM_GAMMA)
-            row = (k // per) % NOISE_BLOCK_SAMPLES
-            sample_packed(sbuf, view1(lbuf, _L_CURRENT), view1(lbuf, _L_ACTUATOR_POSITION), fs,
-                          pitot[0], pitot[1], True, row)
-    if phases & _RECORD:
-        stride = int(par[_P_STRIDE])
-        if k % stride == 0:
-            row = k // stride
-            r = view2(arena, _M_RECORD)[row]
-            n_s = cmd.shape[0]
-            measured = view1(sbuf, S_BUF)
-            r[0] = k * par[_P_DT]
-            o = _put(r, 1, cmd)
-            o = _put(r, o, view1(lbuf, _L_POSITION))
-            o = _put(r, o, measured[n_s:2 * n_s])
-            o = _put(r, o, measured[:n_s])
-            o = _put(r, o, view1(lbuf, _L_CURRENT))
-            o = _put(r, o, hinge)
-            o = _put(r, o, view1(lbuf, _L_FAILURE))
-            o = _put(r, o, view1(lbuf, _L_KIND))
-            o = _put(r, o, fs)
-            o = _put(r, o, view2(lbuf, _L_SETPOINTS)[:, k])
-            par[_P_ROWS] = row + 1
-            status = _outside(lbuf, fs)
-            if status != _OK:
-                return status
-    if phases & _ACTUATE:
-        servo = cmd
-        if par[_P_PROBING] != 0.0:
-            servo = view1(lbuf, _L_SERVO)
-            probe = view1(lbuf, _L_PROBE)
-            for j in range(cmd.shape[0]):
-                servo[j] = cmd[j] + probe[j]
-        bank_step_packed(bank_buf, servo, hinge)
-        st = view2(bank_buf, B_STATE)
-        view1(lbuf, _L_POSITION)[:] = st[ROW_POSITION]
-        view1(lbuf, _L_ACTUATOR_POSITION)[:] = st[ROW_ACTUATOR_POSITION]
-        view1(lbuf, _L_CURRENT)[:] = st[ROW_CURRENT]
-    return _OK
+        _sample_phase(arena, k, phases)
+    status = _record_phase(arena, k) if phases & _RECORD else _OK
+    if status == _OK and phases & _ACTUATE:
+        _actuate_phase(arena)
+    return status
+
+
+@njit(**_JIT)
+def _step_kernel_wls(arena, k, phases):
+    """``_step_kernel`` of a ``control.allocation: wls`` flight: with _ALLOCATE, between the
+    sample and the record, the flight computer's allocation (``flight_computer._allocate``,
+    on the latest sample's positions). A kernel of its own, so that a flight under the mixer
+    does not compile the allocator."""
+    if phases & (_CONVERT | _SAMPLE):
+        _sample_phase(arena, k, phases)
+    if phases & _ALLOCATE:
+        lbuf = view1(arena, _M_LOCKSTEP)
+        cmd = view1(lbuf, _L_COMMAND)
+        n_s = cmd.shape[0]
+        if _allocate(view1(arena, _M_ALLOCATION),
+                     view1(view1(arena, _M_SENSORS), S_BUF)[n_s:2 * n_s], cmd):
+            view1(lbuf, _L_PAR)[_P_SOLVES] += 1.0
+    status = _record_phase(arena, k) if phases & _RECORD else _OK
+    if status == _OK and phases & _ACTUATE:
+        _actuate_phase(arena)
+    return status
 
 
 @njit(**_JIT)
