@@ -32,6 +32,7 @@ nav:
       - Sweeps and Dask: sweeps.md
       - Live mode: live.md
       - The rig bridge: rig.md
+      - Performance: performance.md
       - Bring your own aircraft: aircraft.md
       - Importing a JSBSim aircraft: aircraft-import.md
       - Examples: examples.md
@@ -91,4 +92,5 @@ plugins:
 exclude_docs: |
   hooks.py
   detector/compare_table.md
+  performance_profile.md
   reconfig_table.md

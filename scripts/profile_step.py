@@ -172,11 +172,15 @@ def main(argv: list[str] | None = None) -> int:
     ]
     lines = ["| part of the step | us/step | share |", "|---|---:|---:|"]
     for label, s in rows:
+        s = max(s, 0.0)  # a part below the timing's resolution can come out a hair negative
         lines.append(f"| {label} | {s * us:.2f} | {100 * s / step_s:.0f} % |")
     lines.append(f"| **the step, no detector** | **{step_s * us:.2f}** | 100 % |")
     lines.append(f"| robust detector, its extra per step | {(robust_s - step_s) * us:.2f} | |")
     lines.append(f"| of which its `update` (Python and its kernel) | {update_s * us:.2f} | |")
     lines.append(f"| **the step, robust detector** | **{robust_s * us:.2f}** | |")
+    lines.append("")
+    lines.append("Each part is timed on its own, so the parts need not add up to the step "
+                 "exactly; the loop's row is the step less the others.")
     lines.append("")
     lines.append(f"Lockstep / bare JSBSim: {step_s / bare_s:.2f} without a detector, "
                  f"{robust_s / bare_s:.2f} with the robust one ({args.duration:g} s flights "
