@@ -576,7 +576,10 @@ def test_a_held_still_surface_does_not_calibrate_on_its_potentiometers_noise(
     by ordinary least squares on the pre-filtered front end these cases were graded 0.4, 0.5,
     0.7 and 0.8 (the line's slope / offset split off: 0.92 / +2.6 mA for 1.00 / 0 on case
     82, an ideal plant). Instrumented by the regressors 50 ms earlier, where that noise has
-    decorrelated, each is graded right, with no other output."""
+    decorrelated, each is graded right, with no other output — but for the 0.3 loss: at
+    rest its shaft may hold the prior's 3 sigma of friction, 19 mA, more than the 9 mA the
+    loss takes from this aileron's load, so the change test allows for it and gives no
+    output at all (a miss, never a wrong grade)."""
     run = ucav_jsb.simulate({
         "name": f"held-still-{case}", "aircraft": "ucav", "duration_s": 9.0,
         "initial": {"altitude_m": altitude_m, "airspeed_mps": airspeed_mps,
@@ -585,9 +588,12 @@ def test_a_held_still_surface_does_not_calibrate_on_its_potentiometers_noise(
         "damage": [{"at_s": 3.0, "surface": surface, "failure_rate": failure_rate}],
         "output": {"rate_hz": 10}, "detector": {"method": "robust"}})
     (event,) = run.summary["events"]
+    assert run.summary["false_alarms"] == []
+    if failure_rate < 0.5:
+        assert (event["outcome"], event["detected_grade"]) == ("missed", None), event
+        return
     assert event["outcome"] == "detected", event
     assert event["detected_grade"] == pytest.approx(failure_rate)
-    assert run.summary["false_alarms"] == []
 
 
 @pytest.mark.parametrize("failure_rate, seed", [(0.8, 4051236247), (0.9, 3826081786)])

@@ -121,11 +121,11 @@ class RobustConfig(StrictModel):
         "fraction of its supply is saturated and not diagnosed [-], 0.1 to 1."
     )
     suspect_grade: Literal["design", "withhold"] = Field(
-        "design", description="A surface whose calibration is suspect (its slope at "
-        "calibration_bound, or its line off the design model by more than 3 sigma of the "
-        "priors, or a step in the calibration's first half: calibration_suspect in the "
-        "outputs): 'design', graded from the design model (the paper's estimate), the priors' "
-        "3 sigma its change test's allowance; 'withhold', no diagnosis from its current."
+        "design", description="A surface whose calibration is suspect (its slope off the "
+        "design model's by calibration_bound or by 3 scale_prior_sd, or a step in the "
+        "calibration's first half: calibration_suspect in the outputs): 'design', graded from "
+        "the design model (the paper's estimate), the priors' 3 sigma its change test's "
+        "allowance; 'withhold', no diagnosis from its current."
     )
     no_authority: bool = Field(
         True, description="A surface whose current carries no hinge load (the fault "

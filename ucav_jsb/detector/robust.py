@@ -38,17 +38,16 @@ which takes the white noise out of the inertial current's estimate):
    on a changed surface (the deviation's mean taken from its first sample: a step already
    there is a mean, not a spread). A surface damaged from the calibration's start is
    calibrated on the damaged line, which one calibration cannot tell from a model error but
-   by its size: the calibration is *suspect* (calibration_suspect) when the slope reaches
-   calibration_bound, when the line's prediction at the calibration's mean load and motion
-   is off the design model's by more than 3 sigma of the priors, or when a step lies in its
-   first half (the second quarter departs from the first quarter's line, and the second half
-   from the first half's: no part of it is known healthy). A suspect surface is graded from
-   the design model (a = 1, b = c = 0, the priors' covariance its line's uncertainty, the
-   change test starting on a changed surface; suspect_grade design) or withheld (withhold:
-   never observable). Observable = 0 until the calibration is done: "not yet known" is not
-   "healthy". A probed surface's samples enter the fit
-   smoothed over CAL_CORR_S (the white noise of the inertial current's estimate averages
-   out; see robust_step).
+   by its size: the calibration is *suspect* (calibration_suspect) when the slope, which
+   damage scales, is off the design model's by calibration_bound or 3 scale_prior_sd, or
+   when a step lies in its first half (the second quarter departs from the first quarter's
+   line, and the second half from the first half's: no part of it is known healthy). A
+   suspect surface is graded from the design model (a = 1, b = c = 0, the priors'
+   covariance its line's uncertainty, the change test starting on a changed surface;
+   suspect_grade design) or withheld (withhold: never observable). Observable = 0 until
+   the calibration is done: "not yet known" is not "healthy". A probed surface's samples
+   enter the fit smoothed over CAL_CORR_S (the white noise of the inertial current's
+   estimate averages out; see robust_step).
    While the change test is quiet and the surface has no grade the fit goes on (memory
    calibration_tau_s, model errors that vary slowly with flight condition), each sample
    QUARANTINE_S to twice that after it was taken, if no alarm came since (the onset of a hit
@@ -453,16 +452,12 @@ def _end_calibration(st, i, w_n, sdt, meta, par, sample_index):
         a, b, c = 1.0, 0.0, 0.0
         for _ in range(2):  # the second pass weighs the data by the first's fit
             a, b, c = _calibrate(st, i, _CAL_SUMS, a, b, c, w_n, sd_a, sd_b, sd_c)
-    # Suspect: the slope at its bound, or the line's prediction at the calibration's mean
-    # load and motion off the design model's by more than 3 sigma of the model's stated
-    # uncertainty (the priors), or a step in the calibration's first half. A damage present
-    # from the start is then what the line learnt, not a model error.
-    n = st[_CN, i]
-    mx = st[_CX, i] / n
-    ms = st[_CS, i] / n
-    dev = (a - 1.0) * mx + b + c * ms
-    sd_dev = math.sqrt((sd_a * mx) ** 2 + sd_b * sd_b + (sd_c * ms) ** 2)
-    suspect = abs(a - 1.0) >= bound or abs(dev) > 3.0 * sd_dev or (split and early)
+    # Suspect: the slope, which damage scales, off the design model's by the bound or by
+    # more than 3 sigma of the model's stated uncertainty of it (scale_prior_sd), or a step
+    # in the calibration's first half. A damage present from the start is then what the line
+    # learnt, not a model error. (An offset beyond its prior is no damage, which scales the
+    # load and adds none: the calibration is there to take it up.)
+    suspect = abs(a - 1.0) >= min(bound, 3.0 * sd_a) or (split and early)
     a = min(max(a, 1.0 - bound), 1.0 + bound)
     if suspect:
         st[_SUSPECT, i] = 1.0
