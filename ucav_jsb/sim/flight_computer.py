@@ -433,12 +433,7 @@ class FlightComputer:
         qbar, mach = onboard_air_data(state, None, "isa")
         self._surf = np.zeros((N_SURFACE_ROWS, n))
         self._axis = np.zeros((N_AXIS_ROWS, 3))
-        self.u_law = self._surf[S_U_LAW]
-        self.travel_lo, self.travel_hi = self._surf[S_TRAVEL_LO], self._surf[S_TRAVEL_HI]
-        self.reach, self.pin_rad = self._surf[S_REACH], self._surf[S_PIN]
-        self._lo, self._hi = self._surf[S_LO], self._surf[S_HI]
-        self._axis_scale, self._correction = self._axis[A_SCALE], self._axis[A_CORRECTION]
-        self._demand = self._axis[A_DEMAND]
+        self._name_rows()
         self.travel_lo[:], self.travel_hi[:] = allocation_travel(effectiveness, travel_rad,
                                                                  qbar, mach)
         self._rate_dt = np.asarray(rate_rad_s, dtype=float) * self.dt_s
@@ -500,13 +495,17 @@ class FlightComputer:
          al._step, al.axis_weights, al.surface_weights, _,
          self.effectiveness_used) = unpack(fbuf, N_F_SLOTS)
         self.u_prev = al.u
+        self._name_rows()
+        self._bound = None
+
+    def _name_rows(self) -> None:
+        """The per-surface and per-axis rows of ``_surf`` and ``_axis`` under their names."""
         self.u_law = self._surf[S_U_LAW]
         self.travel_lo, self.travel_hi = self._surf[S_TRAVEL_LO], self._surf[S_TRAVEL_HI]
         self.reach, self.pin_rad = self._surf[S_REACH], self._surf[S_PIN]
         self._lo, self._hi = self._surf[S_LO], self._surf[S_HI]
         self._axis_scale, self._correction = self._axis[A_SCALE], self._axis[A_CORRECTION]
         self._demand = self._axis[A_DEMAND]
-        self._bound = None
 
     # -- B -------------------------------------------------------------------------------------
 

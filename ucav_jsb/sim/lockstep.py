@@ -703,6 +703,12 @@ def _step_kernel(arena, k, phases):
     step). ``arena``: the buffers of _M_BANK .. _M_ALLOCATION_RECORD, packed."""
     if phases & (_CONVERT | _SAMPLE):
         _sample_phase(arena, k, phases)
+    return _record_actuate(arena, k, phases)
+
+
+@njit(**_JIT)
+def _record_actuate(arena, k, phases):
+    """The record (_RECORD) and the actuators (_ACTUATE, unless the record's check failed)."""
     status = _record_phase(arena, k) if phases & _RECORD else _OK
     if status == _OK and phases & _ACTUATE:
         _actuate_phase(arena)
@@ -724,10 +730,7 @@ def _step_kernel_wls(arena, k, phases):
         if _allocate(view1(arena, _M_ALLOCATION),
                      view1(view1(arena, _M_SENSORS), S_BUF)[n_s:2 * n_s], cmd):
             view1(lbuf, _L_PAR)[_P_SOLVES] += 1.0
-    status = _record_phase(arena, k) if phases & _RECORD else _OK
-    if status == _OK and phases & _ACTUATE:
-        _actuate_phase(arena)
-    return status
+    return _record_actuate(arena, k, phases)
 
 
 @njit(**_JIT)
