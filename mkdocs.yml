@@ -93,4 +93,5 @@ exclude_docs: |
   hooks.py
   detector/compare_table.md
   performance_profile.md
+  detector/ablation_table.md
   reconfig_table.md
