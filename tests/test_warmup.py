@@ -39,9 +39,10 @@ SHORT = {
 
 
 def _package_kernels() -> dict[str, Dispatcher]:
-    """Every numba kernel defined in the simulation and the detector, by "module:name"."""
+    """Every numba kernel defined in the simulation, the detector and the flight computer's
+    control side, by "module:name"."""
     found = {}
-    for pkg in ("ucav_jsb.sim", "ucav_jsb.detector"):
+    for pkg in ("ucav_jsb.sim", "ucav_jsb.detector", "ucav_jsb.control"):
         for info in pkgutil.iter_modules(importlib.import_module(pkg).__path__):
             mod = importlib.import_module(f"{pkg}.{info.name}")
             for name, obj in vars(mod).items():
@@ -103,6 +104,37 @@ def test_a_warm_up_flies_what_a_flight_calls_and_nothing_else_is_loaded_after() 
         assert o["first"] == [method] and o["again"] == [], o
         assert o["completed"] and o["new"] == [] and o["entries_flown"], (method, o)
     assert out["ready"]  # what the warm-up wrote (or found), the cache check reads
+
+
+def test_a_warm_up_of_a_generic_law_flight_leaves_its_flight_nothing_to_compile() -> None:
+    # In a fresh process, as above: the law's and the allocator's kernels (called from Python
+    # by the generic law) are flown by the warm-up, and the cache check then knows them.
+    script = textwrap.dedent(f"""
+        import json
+        from pathlib import Path
+        from ucav_jsb import api, kernels
+        from ucav_jsb.config.scenario import scenario_from_dict
+        import tests.test_warmup as t
+
+        found = t._package_kernels()
+        d = dict(t.SHORT, damage=[], control={{"law": "generic"}})
+        sc = scenario_from_dict(d, base_dir=Path("{ROOT}"))
+        first = kernels.warm_up(sc, detector=False)
+        before = {{n: len(k.signatures) for n, k in found.items()}}
+        res = api._simulate(sc, detector=False)
+        after = {{n: len(k.signatures) for n, k in found.items()}}
+        print(json.dumps({{"sets": sorted(kernels.kernel_sets(sc, False)),
+                          "completed": res.completed,
+                          "new": [n for n in found if after[n] != before[n]],
+                          "flown": all(after[e] > 0 for e in kernels.ENTRY_KERNELS["generic"]),
+                          "ready": kernels.cache_ready(["generic"])}}))
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["sets"] == ["generic", "none"]
+    assert out["completed"] and out["new"] == [] and out["flown"] and out["ready"], out
 
 
 def test_the_warm_up_does_not_change_fig7() -> None:

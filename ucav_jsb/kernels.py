@@ -62,14 +62,18 @@ ENTRY_KERNELS: dict[str, tuple[str, ...]] = {
     # onboard B's, in ucav_jsb.control, are compiled by the same warm-up)
     "wls": ("ucav_jsb.sim.lockstep:_step_kernel_wls", "ucav_jsb.sim.flight_computer:_allocate_here",
             "ucav_jsb.sim.flight_computer:_allocation_matrices",
-            "ucav_jsb.sim.flight_computer:_changed", "ucav_jsb.sim.flight_computer:_raw_scales"),
+            "ucav_jsb.sim.flight_computer:_changed", "ucav_jsb.sim.flight_computer:_raw_scales",
+            "ucav_jsb.control.effectiveness:evaluate"),
+    # control.law generic: the law's arithmetic and the allocator's box, called from Python
+    "generic": ("ucav_jsb.control.law:law_step", "ucav_jsb.control.allocation:step_box",
+                "ucav_jsb.control.effectiveness:evaluate"),
 }
 
 # Typical compile times on a 2-core x86-64 machine [s] (a loaded machine takes up to twice as
 # long): the lockstep's kernels, then each method's detector with the isolator it flies with.
 COMPILE_ESTIMATE_S: dict[str, float] = {"none": 12.0, "paper": 20.0, "robust": 36.0,
                                         "motion": 20.0, "fused": 58.0,
-                                        "wls": 10.0}
+                                        "wls": 10.0, "generic": 6.0}
 
 # Steps of the cut flight, at least: it samples, detects and records from its first step.
 _SHORT_STEPS = 4
@@ -100,10 +104,11 @@ def method_of(scenario: Scenario, detector: bool = True) -> str:
 
 
 def kernel_sets(scenario: Scenario, detector: bool = True) -> set[str]:
-    """Every kernel set a flight needs: its method's, and the allocator's under
-    ``control.allocation: wls``."""
-    return {method_of(scenario, detector)} | (
-        {"wls"} if scenario.control.allocation == "wls" else set())
+    """Every kernel set a flight needs: its method's, the allocator's under
+    ``control.allocation: wls`` and the generic law's under ``control.law: generic``."""
+    return ({method_of(scenario, detector)}
+            | ({"wls"} if scenario.control.allocation == "wls" else set())
+            | ({"generic"} if scenario.control.law == "generic" else set()))
 
 
 def estimate_s(methods: Iterable[str]) -> float:
@@ -163,20 +168,24 @@ def warm_up(scenarios: Scenario | Sequence[Scenario], on_compile: CompileHook | 
     with _lock:
         todo: dict[str, Scenario] = {}
         wls = None  # a scenario that flies the allocator, when its kernels are still to do
+        generic = None  # likewise the generic law
         for sc in scs:
             m = method_of(sc, detector)
-            if "wls" in kernel_sets(sc, detector) and "wls" not in _warm and wls is None:
+            sets = kernel_sets(sc, detector)
+            if "wls" in sets and "wls" not in _warm and wls is None:
                 wls = sc
+            if "generic" in sets and "generic" not in _warm and generic is None:
+                generic = sc
             if m in _warm or m in todo:
                 continue
             try:
                 todo[m] = _short_copy(sc, m)
             except ScenarioError:
                 pass
-        if not todo and wls is None:
+        if not todo and wls is None and generic is None:
             return WarmUp()
-        first = _FirstCompile(estimate_s([*todo, *(["wls"] if wls is not None else [])]),
-                              on_compile)
+        extra = [k for k, sc in (("wls", wls), ("generic", generic)) if sc is not None]
+        first = _FirstCompile(estimate_s([*todo, *extra]), on_compile)
         with event.install_listener("numba:compile", first):
             for m, short in todo.items():
                 if _simulate(short, detector=m != "none").completed:  # else it called none
@@ -189,6 +198,8 @@ def warm_up(scenarios: Scenario | Sequence[Scenario], on_compile: CompileHook | 
                 _warm.add("recovery")
             if wls is not None and _warm_allocator(wls):
                 _warm.add("wls")
+            if generic is not None and _warm_generic_law(generic):
+                _warm.add("generic")
         wall = time.perf_counter() - t0
     if not first.seen:
         return WarmUp(0.0, wall, tuple(todo))
@@ -221,6 +232,19 @@ def _warm_allocator(scenario: Scenario) -> bool:
     flight_computer._changed(np.zeros(n), np.zeros(n))
     flight_computer._raw_scales(np.zeros(n), np.zeros(n), np.ones(n))
     return True
+
+
+def _warm_generic_law(scenario: Scenario) -> bool:
+    """The generic law's kernels: its short flight (which designs and flies the law). False
+    when the short flight cannot be built or fails."""
+    from ucav_jsb.api import _simulate
+    from ucav_jsb.config.problems import ScenarioError
+
+    try:
+        short = _short_copy(scenario, "none")
+    except ScenarioError:
+        return False
+    return bool(_simulate(short, detector=False).completed)
 
 
 # -- the cache, without compiling -------------------------------------------------------------
