@@ -238,16 +238,9 @@ def test_generic_law_through_the_reconfiguring_allocator() -> None:
 def test_generic_law_on_an_aircraft_with_an_unmoved_axis_exits_2(tmp_path) -> None:
     """The generic law allocates moments: an aircraft whose surfaces move no yaw (the ucav
     without their yawing moments) is refused, naming control.law and the axis."""
-    import re
-    import shutil
+    from ucav_surfaces import yawless_ucav
 
-    craft = tmp_path / "ucav"
-    shutil.copytree(UCAV, craft)
-    xml = craft / "ucav.xml"
-    text, n = re.subn(r'<function name="aero/coefficient/Cn_(aileron_left|aileron_right|'
-                      r'rudder)">.*?</function>', "", xml.read_text(), flags=re.S)
-    assert n == 3
-    xml.write_text(text)
+    craft = yawless_ucav(tmp_path)
     code, err = _validate(tmp_path, {**LEVEL, "aircraft": str(craft)})
     line = next(ln for ln in err.splitlines() if ": control.law:" in ln)
     assert code == 2 and "yaw" in line, err

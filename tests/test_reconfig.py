@@ -5,8 +5,6 @@ command path (``ucav_jsb.sim.flight_computer``) and the recovery figures of each
 from __future__ import annotations
 
 import math
-import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +20,7 @@ from ucav_jsb.results import recovery as rc
 from ucav_jsb.results.columns import column_names
 from ucav_jsb.sim.flight_computer import EPSILON, FlightComputer
 from ucav_jsb.sim.lockstep import load_actuators_for
+from ucav_surfaces import yawless_ucav
 
 UCAV = aircraft_root() / "ucav"
 # The issue's manoeuvre: the ucav at 3000 m / 180 m/s in a 20 deg bank sine, no detector.
@@ -66,14 +65,7 @@ def test_bad_control_exits_2_naming_the_key(tmp_path, control, key, words) -> No
 
 
 def test_wls_on_an_aircraft_with_an_unmoved_axis_exits_2(tmp_path) -> None:
-    # the ucav without the surfaces' yawing moments: nothing moves yaw
-    craft = tmp_path / "ucav"
-    shutil.copytree(UCAV, craft)
-    xml = craft / "ucav.xml"
-    text, n = re.subn(r'<function name="aero/coefficient/Cn_(aileron_left|aileron_right|'
-                      r'rudder)">.*?</function>', "", xml.read_text(), flags=re.S)
-    assert n == 3
-    xml.write_text(text)
+    craft = yawless_ucav(tmp_path)  # nothing moves yaw
     assert ControlEffectiveness.from_aircraft(craft).at(1.0e4, 0.5)[2].tolist() == [0.0] * 5
     code, err = _validate(tmp_path, {"allocation": "wls"}, aircraft=str(craft))
     assert code == 2
