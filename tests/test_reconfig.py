@@ -196,6 +196,48 @@ def test_the_step_without_the_solver_is_the_solvers_answer() -> None:
     assert sum(calls[20:300]) == 0 and calls[300] == 1
 
 
+@pytest.mark.parametrize("source", ["isa", "pitot"])
+def test_b_rebuilt_in_the_kernel_is_the_onboard_models(source) -> None:
+    # the compiled rebuild against the onboard model's own Python entry at the air data
+    # computed apart: the ISA at the measured altitude and airspeed, or the probe's pressures
+    from ucav_jsb.detector.airdata import pitot_mach, pitot_qbar
+    from ucav_jsb.detector.isa import isa
+
+    design = load_actuators_for(UCAV)
+    ce = ControlEffectiveness.from_aircraft(UCAV)
+    fc = FlightComputer(ce, [p.travel_rad for p in design],
+                        [p.no_load_rate_rad_s for p in design], 0.001, "truth", 0.0, source,
+                        (3000.0, 180.0), np.zeros(5))
+    fc._flight_state = np.array([6500.0, 205.0, 0.06, -0.02, 0, 0, 0, 0, 0, 0], float)
+    fc._pitot = np.array([44000.0, 71000.0])
+    fc.u_prev[:] = [0.05, -0.02, 0.1, -0.1, 0.03]
+    fc._build_b()
+    if source == "pitot":
+        qbar, mach = pitot_qbar(44000.0, 71000.0), pitot_mach(44000.0, 71000.0)
+    else:
+        air = isa(6500.0)
+        qbar = 0.5 * air["density_kgm3"] * 205.0**2
+        mach = 205.0 / air["speed_of_sound_mps"]
+    expected = ce.at(qbar, mach, 0.06, -0.02, fc.u_prev.copy())
+    assert np.allclose(fc._b, expected, rtol=1e-12, atol=0.0)
+
+
+def test_the_kernels_allocation_is_the_python_flight_computers() -> None:
+    # an on_sample watcher sends every step through FlightComputer.step in Python; without
+    # it the step kernel rebuilds B and allocates, and Python runs only where a change
+    # waits for its latency: the same flight to the bit, a held surface's correction included
+    d = {**BANK_SINE, "duration_s": 4.0, "detector": {"method": "none", "qbar_source": "pitot"},
+         "control": {"allocation": "wls", "reconfigure": "truth", "latency_s": 0.0137},
+         "damage": [{"at_s": 1.0, "surface": "elevator_left", "failure_rate": 0.5},
+                    {"at_s": 2.0021, "surface": "aileron_right", "kind": "stuck"}]}
+    kernel = ucav_jsb.simulate(ucav_jsb.load_scenario(d))
+    python = ucav_jsb.simulate(ucav_jsb.load_scenario(d), on_sample=lambda s, o: None)
+    assert kernel.completed and python.completed
+    assert np.array_equal(kernel.timeseries.to_numpy(), python.timeseries.to_numpy(),
+                          equal_nan=True)
+    assert kernel.summary["reallocations"] == python.summary["reallocations"]
+
+
 def test_no_authority_is_allocated_as_a_floating_surface() -> None:
     # the detector's no_authority (floating, or a loss of all of it): the surface leaves the
     # allocation, its column zeroed and its command held, as the truth's floating surface does

@@ -60,8 +60,7 @@ ENTRY_KERNELS: dict[str, tuple[str, ...]] = {
               "ucav_jsb.detector.fused:_arbitrate", "ucav_jsb.sim.lockstep:_record_detector"),
     # control.allocation wls: the flight computer's own kernels (the allocator's and the
     # onboard B's, in ucav_jsb.control, are compiled by the same warm-up)
-    "wls": ("ucav_jsb.sim.lockstep:_step_kernel_wls", "ucav_jsb.sim.flight_computer:_allocate_here",
-            "ucav_jsb.sim.flight_computer:_allocation_matrices",
+    "wls": ("ucav_jsb.sim.lockstep:_step_kernel_wls",
             "ucav_jsb.sim.flight_computer:_changed", "ucav_jsb.sim.flight_computer:_raw_scales",
             "ucav_jsb.control.effectiveness:evaluate"),
     # control.law generic: the law's arithmetic and the allocator's box, called from Python
@@ -219,6 +218,7 @@ def _warm_allocator(scenario: Scenario) -> bool:
     from ucav_jsb.config.problems import ScenarioError
     from ucav_jsb.control import wls_alloc
     from ucav_jsb.sim import flight_computer
+    from ucav_jsb.sim.lockstep import _flight_computer, load_actuators_for
 
     try:
         short = _short_copy(scenario, "none")
@@ -228,9 +228,14 @@ def _warm_allocator(scenario: Scenario) -> bool:
         return False
     n = len(scenario.surfaces)
     wls_alloc(np.eye(3, n), np.ones(3), -np.ones(n), np.ones(n), preferred=np.zeros(n))
-    # what following a diagnosis calls, on the detector's output arrays' types
+    # what following a diagnosis calls, on the detector's output arrays' types, and the
+    # reshaping of the allocation after it (the short flight has none)
     flight_computer._changed(np.zeros(n), np.zeros(n))
     flight_computer._raw_scales(np.zeros(n), np.zeros(n), np.ones(n))
+    fc = _flight_computer(scenario, load_actuators_for(scenario.aircraft_dir), scenario.dt_s,
+                          np.zeros(n))
+    fc._refresh()
+    fc._pin_correction()
     return True
 
 

@@ -355,6 +355,18 @@ def evaluate(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_
              data_start, keys, table_data, term_root, term_axis,
              qbar_pa, mach, alpha_rad, beta_rad, positions_rad, arm_ft, psf_per_pa,
              nm_per_ftlbf, inputs, val, grad, sums, sums_grad, moment_nm, b_nm):
+    """``evaluate_inline`` called from Python (``ControlEffectiveness.at``)."""
+    evaluate_inline(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_start,
+                    n_cols, data_start, keys, table_data, term_root, term_axis, qbar_pa, mach,
+                    alpha_rad, beta_rad, positions_rad, arm_ft, psf_per_pa, nm_per_ftlbf,
+                    inputs, val, grad, sums, sums_grad, moment_nm, b_nm)
+
+
+@njit(**_JIT, inline="always")
+def evaluate_inline(op, const, arg, kid_start, kid_count, kids, row_start, n_rows, col_start,
+                    n_cols, data_start, keys, table_data, term_root, term_axis,
+                    qbar_pa, mach, alpha_rad, beta_rad, positions_rad, arm_ft, psf_per_pa,
+                    nm_per_ftlbf, inputs, val, grad, sums, sums_grad, moment_nm, b_nm):
     """The surface terms' moments about the CG (``moment_nm``, 3) and their derivatives over
     the surfaces' positions (``b_nm``, 3 x n) at one flight condition.
 

@@ -58,6 +58,7 @@ estimate moving every sample (the record's ``<s>_alloc_effectiveness`` shows it)
 from __future__ import annotations
 
 import math
+import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
@@ -68,12 +69,16 @@ from numba import njit
 
 from ucav_jsb.control import ControlEffectiveness, WlsAllocator
 from ucav_jsb.control.allocation import allocate_step
+from ucav_jsb.control.effectiveness import (N_AXES_OUT, N_FLIGHT_INPUTS, Program,
+                                            evaluate_inline)
 from ucav_jsb.detector.airdata import pitot_mach, pitot_qbar
 from ucav_jsb.detector.isa import GAMMA, R_AIR, isa_density, isa_temperature_pressure
 from ucav_jsb.faults import DIAGNOSIS_CODE, DIAGNOSIS_KINDS, FAULT_CODE
-from ucav_jsb.units import SLUGFT2_TO_KGM2
+from ucav_jsb.units import FTLBF_TO_NM, PSF_TO_PA, SLUGFT2_TO_KGM2
 
 from .packed import pack, unpack, view1, view2
+
+_PSF_PER_PA = 1.0 / PSF_TO_PA
 
 # How often B follows the flight condition: several times the airframe's short-period and
 # Dutch-roll frequencies (1-3 Hz), so the schedule lags the q-bar and alpha it follows by
@@ -193,14 +198,23 @@ def _prepare(b_healthy, b_scaled, gain, axis, surf, u_prev, pin, measured_rad, c
 
 
 # The per-step arrays of the flight computer and of its allocator in one buffer (see
-# ucav_jsb.sim.packed), so that a step is one compiled call with it, the measured positions
-# and the command: slots in the order FlightComputer packs them. The allocator's working set
-# is kept as float64 there (its codes -1, 0, 1 exactly).
+# ucav_jsb.sim.packed), so that a step, B's rebuild among them, is one compiled call with it,
+# the latest sample and the command: slots in the order FlightComputer packs them. The
+# allocator's working set and the onboard model's program (``effectiveness.Program``, its
+# fields in their order from F_PROGRAM on) are kept as float64 there (their integers, codes
+# and indices, exactly).
 (F_B, F_B_SCALED, F_GAIN, F_AXIS, F_SURF, F_U, F_PIN, F_HEALTHY, F_ACTIVE, F_A, F_RHS,
  F_RESIDUAL, F_QR, F_Y, F_DIAG, F_STEP, F_AXIS_WEIGHTS, F_SURFACE_WEIGHTS, F_PAR,
- F_USED) = range(20)
-N_F_SLOTS = 20
-P_EPSILON, P_MAX_ITERATIONS, P_ITERATIONS = range(3)  # F_PAR's entries
+ F_USED, F_SCALE, F_RATE_SCALE, F_PINNED, F_INERTIA_WEIGHT, F_ARM, F_MOMENT, F_B_WORK,
+ F_INPUTS, F_VAL, F_GRAD, F_SUMS, F_SUMS_GRAD) = range(32)
+F_PROGRAM = 32
+N_F_SLOTS = F_PROGRAM + len(Program._fields)
+# F_PAR's entries: the solver's; B's schedule (steps between rebuilds) and the air data's
+# source (1: the pitot-static probe); the flight condition B was last built at; whether a
+# surface is held and whether the correction holds a held surface's term
+(P_EPSILON, P_MAX_ITERATIONS, P_ITERATIONS, P_SCHEDULE_STEPS, P_PITOT, P_QBAR_PA, P_MACH,
+ P_ALPHA_RAD, P_BETA_RAD, P_ANY_HELD, P_CORRECTED) = range(11)
+N_PAR = 11
 
 
 @njit(**_JIT)
@@ -224,13 +238,6 @@ def _allocate(fbuf, measured_rad, command):
     for j in range(command.shape[0]):
         command[j] = u[j]
     return True
-
-
-@njit(**_JIT)
-def _allocate_here(fbuf, measured_rad, command):
-    """``_allocate`` called from Python (``FlightComputer.step``, on the steps the lockstep's
-    kernel leaves to it); the lockstep's kernel calls ``_allocate`` itself."""
-    return _allocate(fbuf, measured_rad, command)
 
 
 @njit(**_JIT)
@@ -289,10 +296,11 @@ def _allocation_matrices(b, inertia_weight, axis, scale, pin, reach_scale, resca
     healthy = True
     held = False
     for j in range(n):
-        pinned[j] = pin[j] != PIN_NONE
-        held = held or pinned[j]
-        used[j] = 0.0 if pinned[j] else scale[j]
-        if pinned[j] or scale[j] != 1.0 or reach_scale[j] != 1.0:
+        p = pin[j] != PIN_NONE
+        pinned[j] = 1.0 if p else 0.0
+        held = held or p
+        used[j] = 0.0 if p else scale[j]
+        if p or scale[j] != 1.0 or reach_scale[j] != 1.0:
             healthy = False
         for i in range(m):
             b_scaled[i, j] = axis[A_SCALE, i] * b[i, j] * scale[j]
@@ -301,17 +309,126 @@ def _allocation_matrices(b, inertia_weight, axis, scale, pin, reach_scale, resca
         normal[i, i] = epsilon
         for k in range(3):
             for j in range(n):
-                if not pinned[j]:
+                if pinned[j] == 0.0:
                     normal[i, k] += b_scaled[i, j] * b_scaled[k, j]
     inverse = _inverse_3x3(normal)
     for j in range(n):
         for i in range(m):
             g = 0.0
-            if not pinned[j]:
+            if pinned[j] == 0.0:
                 for k in range(m):
                     g += b_scaled[k, j] * inverse[k, i]
             gain[j, i] = g
     return healthy, held
+
+
+@njit(**_JIT)
+def _evaluate_onboard(fbuf, positions_rad, b_nm):
+    """The onboard model (``effectiveness.evaluate_inline``) at the condition in F_PAR and the
+    surfaces at ``positions_rad``: its derivatives into ``b_nm``, its moments into F_MOMENT."""
+    par = view1(fbuf, F_PAR)
+    p = F_PROGRAM
+    evaluate_inline(view1(fbuf, p).astype(np.int64), view1(fbuf, p + 1),
+             view1(fbuf, p + 2).astype(np.int64), view1(fbuf, p + 3).astype(np.int64),
+             view1(fbuf, p + 4).astype(np.int64), view1(fbuf, p + 5).astype(np.int64),
+             view1(fbuf, p + 6).astype(np.int64), view1(fbuf, p + 7).astype(np.int64),
+             view1(fbuf, p + 8).astype(np.int64), view1(fbuf, p + 9).astype(np.int64),
+             view1(fbuf, p + 10).astype(np.int64), view1(fbuf, p + 11), view1(fbuf, p + 12),
+             view1(fbuf, p + 13).astype(np.int64), view1(fbuf, p + 14).astype(np.int64),
+             par[P_QBAR_PA], par[P_MACH], par[P_ALPHA_RAD], par[P_BETA_RAD], positions_rad,
+             view1(fbuf, F_ARM), _PSF_PER_PA, FTLBF_TO_NM, view1(fbuf, F_INPUTS),
+             view1(fbuf, F_VAL), view2(fbuf, F_GRAD), view1(fbuf, F_SUMS),
+             view2(fbuf, F_SUMS_GRAD), view1(fbuf, F_MOMENT), b_nm)
+
+
+@njit(**_JIT)
+def _refresh_matrices(fbuf, rescale):
+    """The allocation's matrices (``_allocation_matrices``) after a change of B or of the
+    diagnosis, with whether the allocation is the healthy one and whether a surface is held."""
+    par = view1(fbuf, F_PAR)
+    healthy, held = _allocation_matrices(
+        view2(fbuf, F_B), view1(fbuf, F_INERTIA_WEIGHT), view2(fbuf, F_AXIS),
+        view1(fbuf, F_SCALE), view1(fbuf, F_PIN), view1(fbuf, F_RATE_SCALE), rescale,
+        par[P_EPSILON], view1(fbuf, F_PINNED), view1(fbuf, F_USED), view2(fbuf, F_B_SCALED),
+        view2(fbuf, F_GAIN))
+    view1(fbuf, F_HEALTHY)[0] = 1.0 if healthy else 0.0
+    par[P_ANY_HELD] = 1.0 if held else 0.0
+
+
+@njit(**_JIT)
+def _pin_correction(fbuf):
+    """The held surfaces' moments exactly rather than through B, which is the slope at the
+    current command: a surface whose moment is not linear in its deflection (a drag rudder)
+    held far from the law's command would be fed forward wrongly. For each held surface j of
+    column scale s_j, with the moments M of the onboard model at the law's command u_law, at
+    u_law with j at its pin and with j neutral (a, b, c), the demand gains
+    s_j B_j pin_j - B_j u_law_j - s_j (b - c) + (a - c): zero for a linear surface, and with
+    it the free surfaces make up exactly the difference between the moment the law asked of
+    j and the one j gives."""
+    par = view1(fbuf, F_PAR)
+    correction = view2(fbuf, F_AXIS)[A_CORRECTION]
+    if par[P_ANY_HELD] == 0.0:
+        if par[P_CORRECTED] != 0.0:  # the last held surface is back
+            correction[:] = 0.0
+            par[P_CORRECTED] = 0.0
+        return
+    par[P_CORRECTED] = 1.0
+    correction[:] = 0.0
+    surf = view2(fbuf, F_SURF)
+    u_law = surf[S_U_LAW]
+    pin_rad = surf[S_PIN]
+    b = view2(fbuf, F_B)
+    work = view2(fbuf, F_B_WORK)
+    moment = view1(fbuf, F_MOMENT)
+    pinned = view1(fbuf, F_PINNED)
+    scale = view1(fbuf, F_SCALE)
+    _evaluate_onboard(fbuf, u_law, work)
+    a = moment.copy()
+    pos = u_law.copy()
+    for j in range(u_law.shape[0]):
+        if pinned[j] == 0.0:
+            continue
+        pos[j] = pin_rad[j]
+        _evaluate_onboard(fbuf, pos, work)
+        m_pin = moment.copy()
+        pos[j] = 0.0
+        _evaluate_onboard(fbuf, pos, work)
+        m_zero = moment.copy()
+        pos[j] = u_law[j]
+        s = scale[j]
+        for i in range(correction.shape[0]):
+            correction[i] += ((b[i, j] * (s * pin_rad[j] - u_law[j]) - s * (m_pin[i] - m_zero[i]))
+                              + (a[i] - m_zero[i]))
+
+
+@njit(**_JIT)
+def _rebuild(fbuf, flight_state, pitot_pa):
+    """B at the latest sample (``flight_state``, ``pitot_pa``: the onboard air data, see
+    ``onboard_air_data``), at the previous command, and the allocation's matrices and held
+    surfaces' correction with it."""
+    par = view1(fbuf, F_PAR)
+    h, v = flight_state[0], flight_state[1]
+    if par[P_PITOT] == 1.0 and math.isfinite(pitot_pa[0]) and math.isfinite(pitot_pa[1]):
+        par[P_QBAR_PA] = pitot_qbar(pitot_pa[0], pitot_pa[1])
+        par[P_MACH] = pitot_mach(pitot_pa[0], pitot_pa[1])
+    else:
+        t, _ = isa_temperature_pressure(h)
+        par[P_QBAR_PA] = 0.5 * isa_density(h) * v * v
+        par[P_MACH] = v / math.sqrt(GAMMA * R_AIR * t)
+    par[P_ALPHA_RAD] = flight_state[2]
+    par[P_BETA_RAD] = flight_state[3]
+    _evaluate_onboard(fbuf, view1(fbuf, F_U), view2(fbuf, F_B))
+    _refresh_matrices(fbuf, True)
+    _pin_correction(fbuf)
+
+
+@njit(**_JIT)
+def _allocate_scheduled(fbuf, k, flight_state, pitot_pa, measured_rad, command):
+    """The lockstep kernel's step of the allocation: B rebuilt on the schedule's steps
+    (``_rebuild``), then ``_allocate``."""
+    if k % int(view1(fbuf, F_PAR)[P_SCHEDULE_STEPS]) == 0:
+        _rebuild(fbuf, flight_state, pitot_pa)
+    return _allocate(fbuf, measured_rad, command)
 
 
 @njit(**_JIT)
@@ -446,26 +563,22 @@ class FlightComputer:
         self.u_prev[:] = self.u_law
         # the allocation's view of each surface
         self.scale = np.ones(n)  # column multiplier
-        self.pin = np.zeros(n, dtype=np.int64)  # PIN_*
-        self.pinned = np.zeros(n, dtype=np.bool_)
+        self.pin = np.zeros(n)  # PIN_*
+        self.pinned = np.zeros(n)  # 1.0 for a surface out of the allocation
         self.kind = np.zeros(n, dtype=np.int64)
         self.effectiveness_used = np.ones(n)  # recorded: 0 for a surface out of it
         self.rate_scale = np.ones(n)  # share of the design rate limit
-        self._healthy = np.ones(1, dtype=np.bool_)  # an array: a fixed argument of _prepare
-        self._any_held = False
-        self._corrected = False  # whether _correction holds a held surface's term
+        self._healthy = np.ones(1)  # an array: a fixed argument of _prepare
         # B at the condition, its axis scaling, and B as the diagnosis leaves it, scaled
         self._b = np.zeros((3, n))
         self._inertia_weight = 1.0 / np.asarray(inertia_kgm2, dtype=float)
-        self._condition = (0.0, 0.0, 0.0, 0.0)
         self._b_scaled = np.zeros((3, n))
         self._gain = np.zeros((n, 3))
         self._schedule_steps = max(1, round(1.0 / (B_SCHEDULE_HZ * self.dt_s)))
         self._flight_state = state
-        self._pitot: np.ndarray | None = None
+        self._pitot = np.full(2, np.nan)  # none until a sample brings the probe's
         self._positions: np.ndarray | None = None
         self._bound: np.ndarray | None = None  # the command buffer the calls are bound to
-        self._build_b()
         # detector outputs last seen
         self._seen_grade = np.full(n, np.nan)
         self._seen_kind = np.zeros(n)
@@ -477,13 +590,25 @@ class FlightComputer:
         self.reallocations: list[dict[str, Any]] = []
         self.solver_calls = 0
         al = self._alloc
-        par = np.zeros(3)
+        par = np.zeros(N_PAR)
         par[P_EPSILON], par[P_MAX_ITERATIONS] = al.epsilon, al.max_iterations
+        par[P_SCHEDULE_STEPS] = self._schedule_steps
+        par[P_PITOT] = 1.0 if qbar_source == "pitot" else 0.0
+        # the onboard model's program and its work arrays (an empty field, a model without
+        # tables, kept as one unread entry: a packed array has a size)
+        program = [np.asarray(a, dtype=np.float64) if a.size else np.zeros(1)
+                   for a in effectiveness.program]
+        nodes = len(effectiveness.program.op)
         fbuf, _ = pack([self._b, self._b_scaled, self._gain, self._axis, self._surf, al.u,
                         self.pin, self._healthy, al.active, al._a, al._rhs, al._residual,
                         al._qr, al._y, al._diag, al._step, al.axis_weights,
-                        al.surface_weights, par, self.effectiveness_used])
+                        al.surface_weights, par, self.effectiveness_used, self.scale,
+                        self.rate_scale, self.pinned, self._inertia_weight,
+                        effectiveness.arm_ft, np.zeros(3), np.zeros((3, n)),
+                        np.zeros(N_FLIGHT_INPUTS + n), np.zeros(nodes), np.zeros((nodes, n)),
+                        np.zeros(N_AXES_OUT), np.zeros((N_AXES_OUT, n)), *program])
         self._move_to(fbuf)
+        self._build_b()
 
     def _move_to(self, fbuf: np.ndarray) -> None:
         """The per-step arrays, the allocator's among them, as views of ``fbuf`` (its solve
@@ -492,8 +617,9 @@ class FlightComputer:
         al = self._alloc
         (self._b, self._b_scaled, self._gain, self._axis, self._surf, al.u, self.pin,
          self._healthy, al.active, al._a, al._rhs, al._residual, al._qr, al._y, al._diag,
-         al._step, al.axis_weights, al.surface_weights, _,
-         self.effectiveness_used) = unpack(fbuf, N_F_SLOTS)
+         al._step, al.axis_weights, al.surface_weights, _, self.effectiveness_used,
+         self.scale, self.rate_scale, self.pinned,
+         self._inertia_weight) = unpack(fbuf, N_F_SLOTS)[:F_ARM]
         self.u_prev = al.u
         self._name_rows()
         self._bound = None
@@ -510,42 +636,7 @@ class FlightComputer:
     # -- B -------------------------------------------------------------------------------------
 
     def _build_b(self) -> None:
-        fs = self._flight_state
-        qbar, mach = onboard_air_data(fs, self._pitot, self.qbar_source)
-        self._condition = (qbar, mach, float(fs[2]), float(fs[3]))
-        self.effectiveness.at(*self._condition, self.u_prev, out=self._b)
-        self._refresh(rescale=True)
-        self._pin_correction()
-
-    def _pin_correction(self) -> None:
-        """The held surfaces' moments exactly rather than through B, which is the slope at the
-        current command: a surface whose moment is not linear in its deflection (a drag
-        rudder) held far from the law's command would be fed forward wrongly. For each held
-        surface j of column scale s_j, with the moments M of the onboard model at the law's
-        command u_law, at u_law with j at its pin and with j neutral (a, b, c), the demand
-        gains s_j B_j pin_j - B_j u_law_j - s_j (b - c) + (a - c): zero for a linear
-        surface, and with it the free surfaces make up exactly the difference between the
-        moment the law asked of j and the one j gives."""
-        if not self._any_held:
-            if self._corrected:  # the last held surface is back
-                self._correction[:] = 0.0
-                self._corrected = False
-            return
-        self._corrected = True
-        self._correction[:] = 0.0
-        held = np.flatnonzero(self.pinned)
-        ce, cond = self.effectiveness, self._condition
-        a = ce.moments_nm(*cond, self.u_law)
-        pos = self.u_law.copy()
-        for j in held:
-            pos[j] = self.pin_rad[j]
-            b = ce.moments_nm(*cond, pos)
-            pos[j] = 0.0
-            c = ce.moments_nm(*cond, pos)
-            pos[j] = self.u_law[j]
-            s = self.scale[j]
-            self._correction += (self._b[:, j] * (s * self.pin_rad[j] - self.u_law[j])
-                                 - s * (b - c) + (a - c))
+        _rebuild(self._fbuf, self._flight_state, self._pitot)
 
     # -- every step ----------------------------------------------------------------------------
 
@@ -562,7 +653,8 @@ class FlightComputer:
         if sample is not None and self._positions is None:
             # the sample's arrays are reused buffers: kept once
             self._flight_state = sample.flight_state
-            self._pitot = sample.pitot_pa
+            if sample.pitot_pa is not None:
+                self._pitot = sample.pitot_pa
             self._positions = sample.position_rad
             self._bound = None
         if command_rad is not self._bound:
@@ -571,10 +663,24 @@ class FlightComputer:
             while self._pending and self._pending[0][0] <= k * self.dt_s + 1e-9:
                 _, kinds, losses, motor = self._pending.pop(0)
                 self._apply(k * self.dt_s, kinds, losses, motor, log_losses=True)
-        if k % self._schedule_steps == 0:
-            self._build_b()
-        if _allocate_here(self._fbuf, self._measured, command_rad):
+        if _allocate_scheduled(self._fbuf, k, self._flight_state, self._pitot,
+                               self._measured, command_rad):
             self.solver_calls += 1
+
+    def next_python_step(self, k: int) -> int:
+        """The first step after ``k`` on which ``step`` does more than the lockstep kernel's
+        allocation (``_allocate_scheduled``, B's rebuilds included): the first change waiting
+        for its latency; ``sys.maxsize`` when none is."""
+        if not self._pending:
+            return sys.maxsize
+        due = self._pending[0][0]
+        # the first step whose time reaches the change (``step``'s test, exactly)
+        j = max(k + 1, math.ceil((due - 1e-9) / self.dt_s))
+        while j > k + 1 and due <= (j - 1) * self.dt_s + 1e-9:
+            j -= 1
+        while due > j * self.dt_s + 1e-9:
+            j += 1
+        return j
 
     # -- the diagnosis -------------------------------------------------------------------------
 
@@ -659,10 +765,11 @@ class FlightComputer:
             self._refresh()
             self._pin_correction()
 
-    def _refresh(self, rescale: bool = False) -> None:
-        self._healthy[0], self._any_held = _allocation_matrices(
-            self._b, self._inertia_weight, self._axis, self.scale, self.pin, self.rate_scale,
-            rescale, EPSILON, self.pinned, self.effectiveness_used, self._b_scaled, self._gain)
+    def _refresh(self) -> None:
+        _refresh_matrices(self._fbuf, False)
+
+    def _pin_correction(self) -> None:
+        _pin_correction(self._fbuf)
 
 
 class GenericLawDriver:

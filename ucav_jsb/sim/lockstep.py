@@ -43,9 +43,10 @@ from ucav_jsb.config.plant import Plant, surface_values
 from .actuator import (B_STATE, ROW_ACTUATOR_POSITION, ROW_CURRENT, ROW_POSITION,
                        ActuatorBank, bank_step_packed, load_actuator_params)
 from .airframe import JSBSIM_GAMMA, Airframe, AirframeError
-from .flight_computer import F_SURF, F_USED, S_U_LAW, _allocate
+from .flight_computer import F_SURF, F_USED, S_U_LAW, _allocate_scheduled
 from .packed import pack, unpack, view1, view2
-from .sensors import N_FLIGHT, NOISE_BLOCK_SAMPLES, S_BUF, Sample, SensorSuite, sample_packed
+from .sensors import (N_FLIGHT, NOISE_BLOCK_SAMPLES, S_BUF, S_PITOT_BUF, Sample, SensorSuite,
+                      sample_packed)
 from .stepcontrol import FaultTruth, StepControl, end_fault, start_fault
 
 # Envelope the run must stay in; outside it the result is not physics we trust.
@@ -313,8 +314,11 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     between = ctl is not None or not kernel_bank
     first_phase = _SAMPLE if consumers else _SAMPLE | _RECORD
     fc_python = fc is not None
-    fc_every = fc._schedule_steps if fc is not None else 1
     fc_in_kernel = fc is not None and law is None and ctl is None and on_sample is None
+    # the next step the flight computer's Python is due on (a rebuild of B, a change
+    # waiting for its latency); on the others the kernel allocates
+    fc_next_k = 0
+    kernel_alloc_phases = (_SAMPLE if watchers else _SAMPLE | _RECORD) | _ALLOCATE
     next_block_k = 0
     k = 0
     try:
@@ -328,11 +332,13 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
             damage_now = k >= next_dmg_k
             phases = first_phase
             if fc_in_kernel:
-                fc_python = k % fc_every == 0 or bool(fc._pending)
-                consumers = watchers or fc_python
-                phases = _SAMPLE if consumers else _SAMPLE | _RECORD
-                if not fc_python:
-                    phases |= _ALLOCATE
+                fc_python = k >= fc_next_k
+                if fc_python:
+                    consumers = True
+                    phases = _SAMPLE
+                else:
+                    consumers = watchers
+                    phases = kernel_alloc_phases
             if not (consumers or between or damage_now or last):
                 phases |= _ACTUATE
                 if floating:
@@ -347,6 +353,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                     law.step(cmd, sample)
                 if fc_python:
                     fc.step(k, cmd, sample)
+                    fc_next_k = fc.next_python_step(k)
                 det_out = detector.update(sample, cmd) if (detector is not None
                                                             and sample is not None) else None
                 if fc is not None and det_out is not None:
@@ -396,6 +403,7 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
                         truth_fc.truth_event(k * dt, surfaces.index(ev.surface), ev.kind,
                                              starts, getattr(ev, "failure_rate", 0.0),
                                              getattr(ev, "torque_constant_scale", 1.0))
+                        fc_next_k = min(fc_next_k, truth_fc.next_python_step(k))
                     if ev.kind == "floating":
                         floating += 1 if starts else -1
                     next_dmg += 1
@@ -718,17 +726,20 @@ def _record_actuate(arena, k, phases):
 @njit(**_JIT)
 def _step_kernel_wls(arena, k, phases):
     """``_step_kernel`` of a ``control.allocation: wls`` flight: with _ALLOCATE, between the
-    sample and the record, the flight computer's allocation (``flight_computer._allocate``,
-    on the latest sample's positions). A kernel of its own, so that a flight under the mixer
-    does not compile the allocator."""
+    sample and the record, the flight computer's allocation
+    (``flight_computer._allocate_scheduled``: B rebuilt on its schedule from the latest
+    sample, the allocation on the sample's positions). A kernel of its own, so that a
+    flight under the mixer does not compile the allocator."""
     if phases & (_CONVERT | _SAMPLE):
         _sample_phase(arena, k, phases)
     if phases & _ALLOCATE:
         lbuf = view1(arena, _M_LOCKSTEP)
         cmd = view1(lbuf, _L_COMMAND)
         n_s = cmd.shape[0]
-        if _allocate(view1(arena, _M_ALLOCATION),
-                     view1(view1(arena, _M_SENSORS), S_BUF)[n_s:2 * n_s], cmd):
+        sbuf = view1(arena, _M_SENSORS)
+        reading = view1(sbuf, S_BUF)
+        if _allocate_scheduled(view1(arena, _M_ALLOCATION), k, reading[2 * n_s:],
+                               view1(sbuf, S_PITOT_BUF), reading[n_s:2 * n_s], cmd):
             view1(lbuf, _L_PAR)[_P_SOLVES] += 1.0
     return _record_actuate(arena, k, phases)
 
