@@ -89,6 +89,10 @@ def _merge(dst: dict, src: dict) -> None:
             dst[k] = v
 
 
+# the fault isolation's constants as the worker imported them (before any variant's change)
+_ISOLATION_DEFAULTS: dict[str, object] = {}
+
+
 def _fly(job: tuple) -> dict:
     """One case with one variant, in a worker process (whose ucav_jsb is --source's)."""
     source, sweep_path, index, robust, iso = job
@@ -98,6 +102,11 @@ def _fly(job: tuple) -> dict:
     from ucav_jsb.config.sweep import load_sweep
 
     isolation = importlib.import_module("ucav_jsb.detector.isolation")
+    # a worker flies the jobs of every variant in turn: each starts from the module's own
+    # constants, not from those the worker's previous job set
+    for name in {n for _, _, constants in VARIANTS.values() for n in constants}:
+        _ISOLATION_DEFAULTS.setdefault(name, getattr(isolation, name))
+        setattr(isolation, name, _ISOLATION_DEFAULTS[name])
     for name, value in iso.items():
         setattr(isolation, name, value)
     case = load_sweep(Path(sweep_path)).cases()[index]
