@@ -151,8 +151,11 @@ def early_rows(records: list[dict[str, Any]], calibration_s: float) -> list[list
         obs = [e for e in flown if e["outcome"] != "unobservable"]
         n = len(obs)
         right = sum(e["outcome"] == "detected" for e in obs)
-        wrong = sum(e["outcome"] in ("wrong_grade", "wrong_kind") for e in obs)
-        rows.append([label, str(len(flown)), rp.share(right, n), rp.share(wrong, n)])
+        wrong = [e for e in obs if e["outcome"] in ("wrong_grade", "wrong_kind")]
+        # a wrong grade the output warns of (its calibration suspect) against a silent one
+        silent = sum(not e.get("calibration_suspect") for e in wrong)
+        rows.append([label, str(len(flown)), rp.share(right, n), rp.share(len(wrong), n),
+                     rp.share(silent, n)])
     return rows
 
 
@@ -183,7 +186,7 @@ def part_section(airframe: str, part: str, runs: dict[str, Measured],
         parts.append("Damage before and after the robust method's in-flight calibration "
                      f"({calibration_s:g} s) — observable flown events:\n\n"
                      + rp.table(["method, damage time", "flown", "right", "wrong grade or "
-                                 "kind"],
+                                 "kind", "wrong, not flagged `calibration_suspect`"],
                                 [[f"{m}: {r[0]}", *r[1:]] for m in methods
                                  for r in early_rows(runs[m].records, calibration_s)]))
     return "\n\n".join(parts)
