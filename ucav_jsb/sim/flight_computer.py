@@ -329,16 +329,17 @@ def _evaluate_onboard(fbuf, positions_rad, b_nm):
     par = view1(fbuf, F_PAR)
     p = F_PROGRAM
     evaluate_inline(view1(fbuf, p).astype(np.int64), view1(fbuf, p + 1),
-             view1(fbuf, p + 2).astype(np.int64), view1(fbuf, p + 3).astype(np.int64),
-             view1(fbuf, p + 4).astype(np.int64), view1(fbuf, p + 5).astype(np.int64),
-             view1(fbuf, p + 6).astype(np.int64), view1(fbuf, p + 7).astype(np.int64),
-             view1(fbuf, p + 8).astype(np.int64), view1(fbuf, p + 9).astype(np.int64),
-             view1(fbuf, p + 10).astype(np.int64), view1(fbuf, p + 11), view1(fbuf, p + 12),
-             view1(fbuf, p + 13).astype(np.int64), view1(fbuf, p + 14).astype(np.int64),
-             par[P_QBAR_PA], par[P_MACH], par[P_ALPHA_RAD], par[P_BETA_RAD], positions_rad,
-             view1(fbuf, F_ARM), _PSF_PER_PA, FTLBF_TO_NM, view1(fbuf, F_INPUTS),
-             view1(fbuf, F_VAL), view2(fbuf, F_GRAD), view1(fbuf, F_SUMS),
-             view2(fbuf, F_SUMS_GRAD), view1(fbuf, F_MOMENT), b_nm)
+                    view1(fbuf, p + 2).astype(np.int64), view1(fbuf, p + 3).astype(np.int64),
+                    view1(fbuf, p + 4).astype(np.int64), view1(fbuf, p + 5).astype(np.int64),
+                    view1(fbuf, p + 6).astype(np.int64), view1(fbuf, p + 7).astype(np.int64),
+                    view1(fbuf, p + 8).astype(np.int64), view1(fbuf, p + 9).astype(np.int64),
+                    view1(fbuf, p + 10).astype(np.int64), view1(fbuf, p + 11),
+                    view1(fbuf, p + 12), view1(fbuf, p + 13).astype(np.int64),
+                    view1(fbuf, p + 14).astype(np.int64), par[P_QBAR_PA], par[P_MACH],
+                    par[P_ALPHA_RAD], par[P_BETA_RAD], positions_rad, view1(fbuf, F_ARM),
+                    _PSF_PER_PA, FTLBF_TO_NM, view1(fbuf, F_INPUTS), view1(fbuf, F_VAL),
+                    view2(fbuf, F_GRAD), view1(fbuf, F_SUMS), view2(fbuf, F_SUMS_GRAD),
+                    view1(fbuf, F_MOMENT), b_nm)
 
 
 @njit(**_JIT)
@@ -402,19 +403,23 @@ def _pin_correction(fbuf):
 
 
 @njit(**_JIT)
+def _air_data(flight_state, pitot_pa, use_pitot):
+    """(q-bar [Pa], Mach) of ``onboard_air_data``: the probe's when ``use_pitot`` and its
+    pressures are finite, else the ISA's at the measured altitude and airspeed."""
+    if use_pitot and math.isfinite(pitot_pa[0]) and math.isfinite(pitot_pa[1]):
+        return pitot_qbar(pitot_pa[0], pitot_pa[1]), pitot_mach(pitot_pa[0], pitot_pa[1])
+    h, v = flight_state[0], flight_state[1]
+    t, _ = isa_temperature_pressure(h)
+    return 0.5 * isa_density(h) * v * v, v / math.sqrt(GAMMA * R_AIR * t)
+
+
+@njit(**_JIT)
 def _rebuild(fbuf, flight_state, pitot_pa):
     """B at the latest sample (``flight_state``, ``pitot_pa``: the onboard air data, see
     ``onboard_air_data``), at the previous command, and the allocation's matrices and held
     surfaces' correction with it."""
     par = view1(fbuf, F_PAR)
-    h, v = flight_state[0], flight_state[1]
-    if par[P_PITOT] == 1.0 and math.isfinite(pitot_pa[0]) and math.isfinite(pitot_pa[1]):
-        par[P_QBAR_PA] = pitot_qbar(pitot_pa[0], pitot_pa[1])
-        par[P_MACH] = pitot_mach(pitot_pa[0], pitot_pa[1])
-    else:
-        t, _ = isa_temperature_pressure(h)
-        par[P_QBAR_PA] = 0.5 * isa_density(h) * v * v
-        par[P_MACH] = v / math.sqrt(GAMMA * R_AIR * t)
+    par[P_QBAR_PA], par[P_MACH] = _air_data(flight_state, pitot_pa, par[P_PITOT] == 1.0)
     par[P_ALPHA_RAD] = flight_state[2]
     par[P_BETA_RAD] = flight_state[3]
     _evaluate_onboard(fbuf, view1(fbuf, F_U), view2(fbuf, F_B))
@@ -451,13 +456,9 @@ def onboard_air_data(flight_state: np.ndarray, pitot_pa: np.ndarray | None,
                      qbar_source: str) -> tuple[float, float]:
     """q-bar (Pa) and Mach as the flight computer measures them: from its ISA at the measured
     altitude and true airspeed, or (``pitot``) from the probe's static and total pressure
-    (the ISA when the sample carries none)."""
-    if (qbar_source == "pitot" and pitot_pa is not None and math.isfinite(pitot_pa[0])
-            and math.isfinite(pitot_pa[1])):
-        return pitot_qbar(pitot_pa[0], pitot_pa[1]), pitot_mach(pitot_pa[0], pitot_pa[1])
-    h, v = float(flight_state[0]), float(flight_state[1])
-    t, _ = isa_temperature_pressure(h)
-    return 0.5 * isa_density(h) * v * v, v / math.sqrt(GAMMA * R_AIR * t)
+    (the ISA when the sample carries none). ``_air_data``, called from Python."""
+    pitot = np.full(2, np.nan) if pitot_pa is None else np.asarray(pitot_pa, dtype=np.float64)
+    return _air_data(np.asarray(flight_state, dtype=np.float64), pitot, qbar_source == "pitot")
 
 
 def axis_inertia(aircraft_dir: str | Path) -> np.ndarray:

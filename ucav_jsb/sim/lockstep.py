@@ -306,8 +306,8 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
         af, dt, n_steps, stride, cmd, bank, fstate, failure_true, events,
         (pitch_sp, roll_sp, head_sp), truth)
     # Python work inside a step: between the sample and the record (the detector, a watcher,
-    # the generic law, and the flight computer on a step that rebuilds B or applies a
-    # change: on the others the kernel allocates), and between the record and the actuators
+    # the generic law, and the flight computer on a step that applies a change: on the
+    # others the kernel rebuilds B and allocates), and between the record and the actuators
     # (the hook, the bench)
     watchers = detector is not None or on_sample is not None or law is not None
     consumers = watchers or fc is not None
@@ -315,8 +315,8 @@ def fly(scenario: Scenario, detector_factory: Callable | None = None,
     first_phase = _SAMPLE if consumers else _SAMPLE | _RECORD
     fc_python = fc is not None
     fc_in_kernel = fc is not None and law is None and ctl is None and on_sample is None
-    # the next step the flight computer's Python is due on (a rebuild of B, a change
-    # waiting for its latency); on the others the kernel allocates
+    # the next step the flight computer's Python is due on (a change waiting for its
+    # latency); on the others the kernel rebuilds B on its schedule and allocates
     fc_next_k = 0
     kernel_alloc_phases = (_SAMPLE if watchers else _SAMPLE | _RECORD) | _ALLOCATE
     next_block_k = 0
